@@ -1,0 +1,44 @@
+"""Typed errors of ridelab.
+
+Every error a user can cause derives from :class:`RidelabError`, so the CLI can print it as
+one line and exit non-zero without a traceback. Programming errors (bugs) are not caught.
+"""
+
+from __future__ import annotations
+
+
+class RidelabError(Exception):
+    """Base class of every error ridelab raises on purpose."""
+
+
+class ParameterError(RidelabError, ValueError):
+    """A parameter is missing, unknown, of the wrong type or out of its range.
+
+    The message names the field, what was expected and what was given.
+    """
+
+    def __init__(self, owner: str, field: str, expected: str, got: object):
+        self.owner = owner
+        self.field = field
+        self.expected = expected
+        self.got = got
+        super().__init__(
+            f"The '{field}' parameter of {owner} must be {expected}. Got {got!r} instead."
+        )
+
+
+class DataError(RidelabError, ValueError):
+    """An imported data file (road profile, test log) is malformed."""
+
+
+class ModelStructureError(RidelabError):
+    """A model cannot be used for the requested operation (e.g. hidden modes)."""
+
+
+class SolverError(RidelabError):
+    """A numerical solver failed, was infeasible, or returned an answer that failed
+    ridelab's independent verification. ``status`` carries the solver's own word."""
+
+    def __init__(self, message: str, status: str | None = None):
+        self.status = status
+        super().__init__(message if status is None else f"{message} (solver status: {status})")

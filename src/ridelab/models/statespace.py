@@ -1,0 +1,133 @@
+"""A small named state-space type: matrices plus the names of states, inputs and outputs.
+
+Code picks channels by name through :meth:`NamedStateSpace.index`; nobody slices matrices by
+hand outside this module.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from ..errors import RidelabError
+
+
+def _frozen(a) -> np.ndarray:
+    a = np.array(a, dtype=float, copy=True)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class NamedStateSpace:
+    """Continuous-time LTI system dx/dt = A x + B u, y = C x + D u, with named channels.
+
+    Attributes are read-only arrays. ``meta`` holds free-form facts about the model (its
+    kind, the rear-wheel delay, the parameters it was built from).
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    state_names: tuple[str, ...]
+    input_names: tuple[str, ...]
+    output_names: tuple[str, ...]
+    meta: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self):
+        for name in ("A", "B", "C", "D"):
+            object.__setattr__(self, name, _frozen(getattr(self, name)))
+        for name in ("state_names", "input_names", "output_names"):
+            object.__setattr__(self, name, tuple(getattr(self, name)))
+        object.__setattr__(self, "meta", MappingProxyType(dict(self.meta)))
+        n, m, p = len(self.state_names), len(self.input_names), len(self.output_names)
+        expected = {"A": (n, n), "B": (n, m), "C": (p, n), "D": (p, m)}
+        for name, shape in expected.items():
+            if getattr(self, name).shape != shape:
+                raise ValueError(f"{name} has shape {getattr(self, name).shape}, names imply {shape}")
+        for names in (self.state_names, self.input_names, self.output_names):
+            if len(set(names)) != len(names):
+                raise ValueError(f"duplicate channel names in {names}")
+
+    # -- sizes -----------------------------------------------------------------------------
+    @property
+    def n_states(self) -> int:
+        return len(self.state_names)
+
+    @property
+    def n_inputs(self) -> int:
+        return len(self.input_names)
+
+    @property
+    def n_outputs(self) -> int:
+        return len(self.output_names)
+
+    # -- channel look-up -------------------------------------------------------------------
+    def index(self, kind: str, names: str | Iterable[str]) -> list[int] | int:
+        """Indices of named channels; ``kind`` is ``"state"``, ``"input"`` or ``"output"``.
+
+        A single name gives an int, an iterable of names gives a list.
+        """
+        table = {"state": self.state_names, "input": self.input_names,
+                 "output": self.output_names}[kind]
+        single = isinstance(names, str)
+        wanted = [names] if single else list(names)
+        out = []
+        for name in wanted:
+            try:
+                out.append(table.index(name))
+            except ValueError:
+                raise RidelabError(f"unknown {kind} {name!r}; known {kind}s: "
+                                   f"{', '.join(table)}") from None
+        return out[0] if single else out
+
+    def select(self, inputs: Sequence[str] | None = None,
+               outputs: Sequence[str] | None = None) -> "NamedStateSpace":
+        """The same system restricted to some inputs and outputs (states unchanged)."""
+        ii = list(range(self.n_inputs)) if inputs is None else self.index("input", inputs)
+        oo = list(range(self.n_outputs)) if outputs is None else self.index("output", outputs)
+        return NamedStateSpace(self.A, self.B[:, ii], self.C[oo], self.D[np.ix_(oo, ii)],
+                               self.state_names, [self.input_names[i] for i in ii],
+                               [self.output_names[i] for i in oo], self.meta)
+
+    def with_feedback(self, K: np.ndarray, control_inputs: Sequence[str]) -> "NamedStateSpace":
+        """Close the loop u = K x on the named control inputs.
+
+        The result keeps the remaining inputs (e.g. the road noise) and the outputs, with
+        A + B_u K and C + D_u K.
+        """
+        K = np.asarray(K, dtype=float)
+        cu = self.index("input", control_inputs)
+        if K.shape != (len(cu), self.n_states):
+            raise ValueError(f"gain has shape {K.shape}, expected {(len(cu), self.n_states)}")
+        rest = [i for i in range(self.n_inputs) if i not in cu]
+        A = self.A + self.B[:, cu] @ K
+        C = self.C + self.D[:, cu] @ K
+        meta = dict(self.meta)
+        meta["closed_loop_inputs"] = tuple(control_inputs)
+        return NamedStateSpace(A, self.B[:, rest], C, self.D[:, rest], self.state_names,
+                               [self.input_names[i] for i in rest], self.output_names, meta)
+
+    def transform(self, T: np.ndarray, state_names: Sequence[str],
+                  meta: Mapping[str, Any] | None = None) -> "NamedStateSpace":
+        """Change of coordinates z = T x with T invertible (square)."""
+        T = np.asarray(T, dtype=float)
+        Ti = np.linalg.inv(T)
+        return NamedStateSpace(T @ self.A @ Ti, T @ self.B, self.C @ Ti, self.D, state_names,
+                               self.input_names, self.output_names,
+                               self.meta if meta is None else meta)
+
+    def evaluate_outputs(self, x: np.ndarray, u: np.ndarray | None = None) -> np.ndarray:
+        """y = C x + D u for states in the last axis."""
+        y = np.asarray(x) @ self.C.T
+        if u is not None:
+            y = y + np.asarray(u) @ self.D.T
+        return y
+
+    def __repr__(self) -> str:
+        return (f"NamedStateSpace({self.meta.get('kind', 'lti')}: {self.n_states} states, "
+                f"inputs {list(self.input_names)}, {self.n_outputs} outputs)")

@@ -1,0 +1,71 @@
+"""Field validation shared by the parameter dataclasses."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any, Mapping
+
+from ..errors import ParameterError
+
+
+def _as_float(owner: str, name: str, value: Any, expected: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(owner, name, expected, value)
+    value = float(value)
+    if not math.isfinite(value):
+        raise ParameterError(owner, name, expected, value)
+    return value
+
+
+def positive(owner: str, name: str, value: Any) -> float:
+    expected = "a finite number > 0"
+    value = _as_float(owner, name, value, expected)
+    if value <= 0:
+        raise ParameterError(owner, name, expected, value)
+    return value
+
+
+def non_negative(owner: str, name: str, value: Any) -> float:
+    expected = "a finite number >= 0"
+    value = _as_float(owner, name, value, expected)
+    if value < 0:
+        raise ParameterError(owner, name, expected, value)
+    return value
+
+
+def finite(owner: str, name: str, value: Any) -> float:
+    return _as_float(owner, name, value, "a finite number")
+
+
+def in_range(owner: str, name: str, value: Any, low: float, high: float, *,
+             low_open: bool = False, high_open: bool = False) -> float:
+    lo = "(" if low_open else "["
+    hi = ")" if high_open else "]"
+    expected = f"a finite number in {lo}{low:g}, {high:g}{hi}"
+    value = _as_float(owner, name, value, expected)
+    if (value < low or (low_open and value == low) or value > high
+            or (high_open and value == high)):
+        raise ParameterError(owner, name, expected, value)
+    return value
+
+
+def from_mapping(cls, data: Mapping[str, Any], owner: str | None = None):
+    """Build dataclass ``cls`` from a mapping, rejecting unknown and missing keys.
+
+    Fields with defaults may be omitted.
+    """
+    owner = owner or cls.__name__
+    if not isinstance(data, Mapping):
+        raise ParameterError(owner, "<section>", "a table of key = value pairs", data)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    for key in data:
+        if key not in fields:
+            raise ParameterError(owner, str(key), f"one of the known keys ({', '.join(fields)})",
+                                 f"unknown key {key!r}")
+    for name, f in fields.items():
+        has_default = (f.default is not dataclasses.MISSING
+                       or f.default_factory is not dataclasses.MISSING)
+        if name not in data and not has_default:
+            raise ParameterError(owner, name, "present (it has no default)", "nothing (missing key)")
+    return cls(**dict(data))
