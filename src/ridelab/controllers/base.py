@@ -1,0 +1,141 @@
+"""Controller types and the closed loop.
+
+A designer (e.g. ``L2GainDesign(...)``) holds hyperparameters; ``design(plant)`` returns one of
+these immutable controllers, whose ``closed_loop(plant)`` gives a :class:`NamedStateSpace`
+with the remaining (noise) inputs and the plant's outputs, ready for
+:func:`ridelab.analysis.stationary_rms` or for simulation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from ..errors import ModelStructureError
+from ..models import signals as S
+from ..models.statespace import NamedStateSpace, _frozen
+
+
+class Controller:
+    """Interface: ``closed_loop(plant) -> NamedStateSpace``; ``name``; ``info``."""
+
+    name: str = "controller"
+    info: Mapping[str, Any] = MappingProxyType({})
+
+    def closed_loop(self, plant: NamedStateSpace) -> NamedStateSpace:  # pragma: no cover
+        raise NotImplementedError
+
+
+@dataclass(frozen=True, eq=False)
+class Passive(Controller):
+    """No actuator force (u = 0): the passive suspension."""
+
+    name: str = "passive"
+    info: Mapping[str, Any] = field(default_factory=dict)
+
+    def closed_loop(self, plant: NamedStateSpace) -> NamedStateSpace:
+        noise = [n for n in plant.input_names if n not in S.CONTROL_INPUTS]
+        sys = plant.select(inputs=noise)
+        meta = dict(sys.meta)
+        meta["controller"] = self.name
+        return NamedStateSpace(sys.A, sys.B, sys.C, sys.D, sys.state_names, sys.input_names,
+                               sys.output_names, meta)
+
+
+@dataclass(frozen=True, eq=False)
+class StateFeedback(Controller):
+    """u = K x on the named plant states (static full-state feedback)."""
+
+    K: np.ndarray
+    state_names: tuple[str, ...]
+    control_inputs: tuple[str, ...] = S.CONTROL_INPUTS
+    name: str = "state_feedback"
+    info: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self):
+        object.__setattr__(self, "K", _frozen(self.K))
+        object.__setattr__(self, "state_names", tuple(self.state_names))
+        object.__setattr__(self, "control_inputs", tuple(self.control_inputs))
+        object.__setattr__(self, "info", MappingProxyType(dict(self.info)))
+        if self.K.shape != (len(self.control_inputs), len(self.state_names)):
+            raise ValueError(f"K has shape {self.K.shape}, names imply "
+                             f"{(len(self.control_inputs), len(self.state_names))}")
+        if not np.all(np.isfinite(self.K)):
+            raise ValueError("K has non-finite entries")
+
+    def closed_loop(self, plant: NamedStateSpace) -> NamedStateSpace:
+        if tuple(plant.state_names) != self.state_names:
+            raise ModelStructureError(
+                f"controller '{self.name}' was designed for states {list(self.state_names)}, "
+                f"the plant has {list(plant.state_names)}")
+        sys = plant.with_feedback(self.K, self.control_inputs)
+        meta = dict(sys.meta)
+        meta["controller"] = self.name
+        return NamedStateSpace(sys.A, sys.B, sys.C, sys.D, sys.state_names, sys.input_names,
+                               sys.output_names, meta)
+
+
+@dataclass(frozen=True, eq=False)
+class OutputFeedback(Controller):
+    """Dynamic controller from named plant outputs y (e.g. the 6 measurements of eq 74):
+
+    xc' = Ac xc + Bc y,   u = Cc xc + Dc y.
+
+    The closed loop's state is [plant states, controller states]. Measurement-noise inputs
+    are not added here (see the estimation module); the loop sees the true measurements.
+    """
+
+    Ac: np.ndarray
+    Bc: np.ndarray
+    Cc: np.ndarray
+    Dc: np.ndarray
+    measurement_names: tuple[str, ...]
+    controller_state_names: tuple[str, ...]
+    control_inputs: tuple[str, ...] = S.CONTROL_INPUTS
+    name: str = "output_feedback"
+    info: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self):
+        for name in ("Ac", "Bc", "Cc", "Dc"):
+            object.__setattr__(self, name, _frozen(getattr(self, name)))
+        for name in ("measurement_names", "controller_state_names", "control_inputs"):
+            object.__setattr__(self, name, tuple(getattr(self, name)))
+        object.__setattr__(self, "info", MappingProxyType(dict(self.info)))
+        nc, ny, nu = (len(self.controller_state_names), len(self.measurement_names),
+                      len(self.control_inputs))
+        for name, shape in (("Ac", (nc, nc)), ("Bc", (nc, ny)), ("Cc", (nu, nc)),
+                            ("Dc", (nu, ny))):
+            if getattr(self, name).shape != shape:
+                raise ValueError(f"{name} has shape {getattr(self, name).shape}, expected {shape}")
+
+    def closed_loop(self, plant: NamedStateSpace) -> NamedStateSpace:
+        cu = plant.index("input", self.control_inputs)
+        rest = [i for i in range(plant.n_inputs) if i not in cu]
+        iy = plant.index("output", self.measurement_names)
+        Cy, Dyu, Dyw = plant.C[iy], plant.D[np.ix_(iy, cu)], plant.D[np.ix_(iy, rest)]
+        Bu, Bw = plant.B[:, cu], plant.B[:, rest]
+        # u = Cc xc + Dc (Cy x + Dyu u + Dyw w)  ->  u = E (Dc Cy x + Cc xc + Dc Dyw w)
+        E = np.linalg.inv(np.eye(len(cu)) - self.Dc @ Dyu)
+        Ux, Uc, Uw = E @ self.Dc @ Cy, E @ self.Cc, E @ self.Dc @ Dyw
+        # y = Cy x + Dyu u + Dyw w
+        Yx, Yc, Yw = Cy + Dyu @ Ux, Dyu @ Uc, Dyw + Dyu @ Uw
+        A = np.block([[plant.A + Bu @ Ux, Bu @ Uc],
+                      [self.Bc @ Yx, self.Ac + self.Bc @ Yc]])
+        B = np.vstack([Bw + Bu @ Uw, self.Bc @ Yw])
+        Du = plant.D[:, cu]
+        C = np.hstack([plant.C + Du @ Ux, Du @ Uc])
+        D = plant.D[:, rest] + Du @ Uw
+        meta = dict(plant.meta)
+        meta["controller"] = self.name
+        meta["closed_loop_inputs"] = self.control_inputs
+        return NamedStateSpace(A, B, C, D,
+                               list(plant.state_names) + list(self.controller_state_names),
+                               [plant.input_names[i] for i in rest], plant.output_names, meta)
+
+
+def control_input_columns(plant: NamedStateSpace,
+                          control_inputs: Sequence[str] = S.CONTROL_INPUTS) -> list[int]:
+    return plant.index("input", list(control_inputs))
