@@ -1,0 +1,8 @@
+"""The reproduction of the seed paper: its published numbers, tables, figures and report.
+
+This layer imports the public library; nothing in the library imports it.
+"""
+
+from .reference import PaperValue, reference_data, table4
+
+__all__ = ["PaperValue", "reference_data", "table4"]
