@@ -1,0 +1,80 @@
+"""Statistical error of RMS estimates from finite, sampled records of a stationary process.
+
+For a zero-mean Gaussian stationary output sampled at dt with autocovariance r(k), the time
+average of y^2 over N samples has variance (2/N^2) sum_{|k|<N} (N - |k|) r(k)^2 (Isserlis).
+The RMS estimate's standard error follows by the delta method: se_rms = se_ms / (2 rms).
+Used to judge whether a simulation-based published number is matched "within statistical
+error", and by the tests that compare Lyapunov with simulation.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..models.statespace import NamedStateSpace
+from .covariance import state_covariance
+
+
+def autocovariance(system: NamedStateSpace, outputs: Sequence[str], dt_s: float, n_lags: int,
+                   P: np.ndarray | None = None) -> np.ndarray:
+    """r(k) = C Phi^k P C^T for k = 0..n_lags-1, diagonal only: shape (n_lags, n_outputs).
+
+    Valid for a system whose noise enters only through its state (Padé road): with the exact
+    delay the future noise correlates with the present state and this formula does not hold.
+    """
+    P = state_covariance(system) if P is None else P
+    idx = system.index("output", list(outputs))
+    C = system.C[idx]
+    Phi = sla.expm(system.A * dt_s)
+    out = np.empty((n_lags, len(idx)))
+    M = P @ C.T                      # Phi^k P C^T, advanced one lag at a time
+    for k in range(n_lags):
+        out[k] = np.einsum("ij,ji->i", C, M)
+        M = Phi @ M
+    return out
+
+
+def mean_square_standard_error(system: NamedStateSpace, outputs: Sequence[str],
+                               duration_s: float, dt_s: float, n_records: int = 1,
+                               max_lag_s: float = 60.0) -> np.ndarray:
+    """Standard error of the time-averaged y^2 over ``n_records`` independent records.
+
+    Lags beyond ``max_lag_s`` are dropped (every mode of the seed vehicle decays with a time
+    constant below 1.6 s, so r(k)^2 is below 1e-30 of r(0)^2 there).
+    """
+    N = int(round(duration_s / dt_s))
+    n_lags = min(N, int(round(max_lag_s / dt_s)) + 1)
+    r = autocovariance(system, outputs, dt_s, n_lags)
+    k = np.arange(n_lags)[:, None]
+    weights = np.where(k == 0, 1.0, 2.0) * (N - k)
+    var = 2.0 * (weights * r ** 2).sum(axis=0) / N ** 2
+    return np.sqrt(var / n_records)
+
+
+def mean_standard_error(system: NamedStateSpace, outputs: Sequence[str], duration_s: float,
+                        dt_s: float, max_lag_s: float = 60.0) -> dict[str, float]:
+    """Standard error of the time average of y over one record: the spread of a finite
+    record's "mean" around the true mean 0, var = (1/N^2) sum_{|k|<N} (N - |k|) r(k)."""
+    N = int(round(duration_s / dt_s))
+    n_lags = min(N, int(round(max_lag_s / dt_s)) + 1)
+    r = autocovariance(system, outputs, dt_s, n_lags)
+    k = np.arange(n_lags)[:, None]
+    weights = np.where(k == 0, 1.0, 2.0) * (N - k)
+    var = np.maximum((weights * r).sum(axis=0), 0.0) / N ** 2
+    return dict(zip(outputs, map(float, np.sqrt(var))))
+
+
+def rms_standard_error(system: NamedStateSpace, outputs: Sequence[str], duration_s: float,
+                       dt_s: float, n_records: int = 1) -> dict[str, float]:
+    """Standard error of an RMS estimated from ``n_records`` records of ``duration_s``."""
+    P = state_covariance(system)
+    idx = system.index("output", list(outputs))
+    var = np.einsum("ij,jk,ik->i", system.C[idx], P, system.C[idx])
+    se_ms = mean_square_standard_error(system, outputs, duration_s, dt_s, n_records)
+    rms = np.sqrt(np.maximum(var, 0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        se = np.where(rms > 0, se_ms / (2 * rms), 0.0)
+    return dict(zip(outputs, map(float, se)))
