@@ -1,0 +1,9 @@
+"""Time-domain simulation over seeds: ZOH discretisation, the vectorised engine, results."""
+
+from .discretize import (DiscreteStateSpace, covariance_factor, discretize, van_loan_covariance,
+                         zoh_matrices)
+from .engine import simulate
+from .results import SimulationResult
+
+__all__ = ["DiscreteStateSpace", "discretize", "zoh_matrices", "van_loan_covariance",
+           "covariance_factor", "simulate", "SimulationResult"]

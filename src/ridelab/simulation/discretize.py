@@ -1,0 +1,187 @@
+"""Zero-order-hold discretisation of a :class:`NamedStateSpace` and the exact noise covariance.
+
+For dx/dt = A x + B u over one step of length dt [s] (the paper's eq 77):
+
+* ``Phi = e^{A dt}`` is the state transition matrix;
+* ``Gamma = int_0^dt e^{A s} ds B`` is the input matrix for inputs held constant over the
+  step (zero-order hold); the paper writes ``Gamma = int_0^tau e^{Psi sigma} d sigma G_P``;
+* ``Qd = int_0^dt e^{A s} G G^T e^{A^T s} ds`` is the covariance of the state increment
+  x(t+dt) - Phi x(t) when the noise inputs (columns G of B) are continuous white noise of unit
+  intensity, E[w(t) w(s)^T] = I delta(t - s). Drawing the increment from N(0, Qd) makes the
+  sampled process exact in distribution; holding w_k ~ N(0, I/dt) over the step (the Gamma
+  form) does not (its increment covariance is Gamma_w Gamma_w^T / dt).
+
+Both are computed with :func:`scipy.linalg.expm` on block matrices (C. F. Van Loan,
+"Computing integrals involving the matrix exponential", IEEE TAC 23(3), 1978):
+
+    expm([[A, B], [0, 0]] dt)      = [[Phi, Gamma], [0, I]]
+    expm([[-A, G G^T], [0, A^T]] dt) = [[*, Phi^-1 Qd], [0, Phi^T]]   ->  Qd = Phi (Phi^-1 Qd).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any, Mapping, Sequence
+
+import math
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..errors import ParameterError
+from ..models import signals as S
+from ..models.statespace import NamedStateSpace, _frozen
+
+#: Eigenvalues of a (correlation-scaled) covariance below this fraction of the largest are
+#: dropped when it is factored for sampling (they are below the accuracy of the factorisation).
+FACTOR_RTOL = 1e-12
+
+
+def zoh_matrices(A: np.ndarray, B: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(Phi, Gamma)`` of eq (77): Phi = e^{A dt}, Gamma = int_0^dt e^{A s} ds B."""
+    A = np.asarray(A, float)
+    B = np.asarray(B, float).reshape(A.shape[0], -1)
+    n, m = B.shape
+    M = np.zeros((n + m, n + m))
+    M[:n, :n] = A
+    M[:n, n:] = B
+    F = sla.expm(M * dt_s)
+    return F[:n, :n].copy(), F[:n, n:].copy()
+
+
+def van_loan_covariance(A: np.ndarray, G: np.ndarray, dt_s: float) -> np.ndarray:
+    """Qd = int_0^dt e^{A s} G G^T e^{A^T s} ds (unit-intensity white noise through G).
+
+    Van Loan's block exponential; the result is symmetrised.
+    """
+    A = np.asarray(A, float)
+    n = A.shape[0]
+    G = np.asarray(G, float).reshape(n, -1)
+    M = np.zeros((2 * n, 2 * n))
+    M[:n, :n] = -A
+    M[:n, n:] = G @ G.T
+    M[n:, n:] = A.T
+    F = sla.expm(M * dt_s)
+    Phi = F[n:, n:].T
+    Q = Phi @ F[:n, n:]
+    return 0.5 * (Q + Q.T)
+
+
+def covariance_factor(Q: np.ndarray, rtol: float = FACTOR_RTOL) -> np.ndarray:
+    """A matrix L (n, r) with L L^T = Q for a symmetric positive semidefinite Q.
+
+    Q is scaled to a correlation matrix first (states with different units), then factored by
+    its eigen-decomposition; eigenvalues below ``rtol`` times the largest are dropped (r is the
+    numerical rank). Used to draw N(0, Q) as L z with z ~ N(0, I_r).
+    """
+    Q = 0.5 * (np.asarray(Q, float) + np.asarray(Q, float).T)
+    d = np.sqrt(np.clip(np.diag(Q), 0.0, None))
+    live = d > 0
+    n = Q.shape[0]
+    if not live.any():
+        return np.zeros((n, 0))
+    s = d[live]
+    R = Q[np.ix_(live, live)] / np.outer(s, s)
+    lam, V = np.linalg.eigh(R)
+    keep = lam > rtol * lam.max()
+    Lr = V[:, keep] * np.sqrt(lam[keep])
+    L = np.zeros((n, int(keep.sum())))
+    L[live] = s[:, None] * Lr
+    # Largest eigenvalue first: a stable column order.
+    return L[:, ::-1].copy()
+
+
+def default_noise_inputs(system: NamedStateSpace) -> tuple[str, ...]:
+    """Noise inputs of a system: ``meta["noise_inputs"]`` if given, else every input that is
+    not an actuator force."""
+    named = system.meta.get("noise_inputs")
+    if named is not None:
+        return tuple(n for n in named if n in system.input_names)
+    return tuple(n for n in system.input_names if n not in S.CONTROL_INPUTS)
+
+
+@dataclass(frozen=True, eq=False)
+class DiscreteStateSpace:
+    """x[k+1] = Phi x[k] + Gamma u[k] (+ noise increment ~ N(0, Qd)),  y[k] = C x[k] + D u[k].
+
+    ``Gamma`` covers every input (zero-order hold, eq 77); ``Qd`` is the exact covariance of
+    the state increment for unit-intensity continuous white noise on ``noise_inputs``
+    (independent channels). ``dt_s`` is the step [s].
+    """
+
+    Phi: np.ndarray
+    Gamma: np.ndarray
+    Qd: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    dt_s: float
+    state_names: tuple[str, ...]
+    input_names: tuple[str, ...]
+    output_names: tuple[str, ...]
+    noise_inputs: tuple[str, ...]
+    meta: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self):
+        for name in ("Phi", "Gamma", "Qd", "C", "D"):
+            object.__setattr__(self, name, _frozen(getattr(self, name)))
+        for name in ("state_names", "input_names", "output_names", "noise_inputs"):
+            object.__setattr__(self, name, tuple(getattr(self, name)))
+        object.__setattr__(self, "meta", MappingProxyType(dict(self.meta)))
+
+    @property
+    def n_states(self) -> int:
+        return len(self.state_names)
+
+    def gamma(self, inputs: str | Sequence[str]) -> np.ndarray:
+        """Columns of Gamma for the named inputs (a 1-D array for a single name)."""
+        table = self.input_names
+        names = [inputs] if isinstance(inputs, str) else list(inputs)
+        for n in names:
+            if n not in table:
+                raise ParameterError("DiscreteStateSpace", "inputs",
+                                     f"names among {list(table)}", n)
+        cols = [table.index(n) for n in names]
+        return self.Gamma[:, cols[0]].copy() if isinstance(inputs, str) else self.Gamma[:, cols]
+
+    def __repr__(self) -> str:
+        return (f"DiscreteStateSpace(dt={self.dt_s:g} s: {self.n_states} states, "
+                f"inputs {list(self.input_names)}, noise {list(self.noise_inputs)})")
+
+
+def _check_dt(dt_s: Any, owner: str) -> float:
+    try:
+        dt = float(dt_s)
+    except (TypeError, ValueError):
+        raise ParameterError(owner, "dt_s", "a finite number > 0 [s]", dt_s) from None
+    if isinstance(dt_s, bool) or not math.isfinite(dt) or dt <= 0:
+        raise ParameterError(owner, "dt_s", "a finite number > 0 [s]", dt_s)
+    return dt
+
+
+def discretize(system: NamedStateSpace, dt_s: float,
+               noise_inputs: Sequence[str] | None = None) -> DiscreteStateSpace:
+    """ZOH discretisation of ``system`` with step ``dt_s`` [s] (eq 77) plus the exact noise
+    covariance Qd (Van Loan) for unit-intensity white noise on ``noise_inputs``.
+
+    ``noise_inputs`` defaults to :func:`default_noise_inputs`. For a model with the exact rear
+    delay, ``road_noise`` and ``road_noise_rear`` are treated here as independent channels;
+    the simulation engine handles their delayed correlation itself.
+    """
+    dt = _check_dt(dt_s, "discretize")
+    names = default_noise_inputs(system) if noise_inputs is None else tuple(noise_inputs)
+    for n in names:
+        if n not in system.input_names:
+            raise ParameterError("discretize", "noise_inputs",
+                                 f"names among the inputs {list(system.input_names)}", n)
+    Phi, Gamma = zoh_matrices(system.A, system.B, dt)                   # eq (77)
+    G = system.B[:, [system.input_names.index(n) for n in names]]
+    Qd = van_loan_covariance(system.A, G, dt) if names else np.zeros_like(Phi)
+    meta = dict(system.meta)
+    meta["discretization"] = "zoh"
+    return DiscreteStateSpace(Phi, Gamma, Qd, system.C, system.D, dt, system.state_names,
+                              system.input_names, system.output_names, names, meta)
+
+
+__all__ = ["DiscreteStateSpace", "discretize", "zoh_matrices", "van_loan_covariance",
+           "covariance_factor", "default_noise_inputs", "FACTOR_RTOL"]

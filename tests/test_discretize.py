@@ -1,0 +1,158 @@
+"""ZOH discretisation (eq 77) and the exact noise covariance (Van Loan).
+
+Checks against independent computations: the closed-form step response
+x(t) = A^-1 (e^{At} - I) B and an ODE solver (ZOH step invariance), a fine-grid quadrature of
+the noise integral, and the continuous Lyapunov solution (the discrete Lyapunov equation of
+(Phi, Qd) must give back the continuous stationary covariance).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+from scipy.integrate import solve_ivp
+
+from ridelab import Passive, driver_seat_half_car, half_car, paper_parameters, state_covariance
+from ridelab.errors import ParameterError
+from ridelab.simulation import covariance_factor, discretize, van_loan_covariance
+
+DT = 0.01
+
+
+@pytest.fixture(scope="module")
+def params():
+    return paper_parameters()
+
+
+@pytest.fixture(scope="module")
+def plant(params):
+    return driver_seat_half_car(params)
+
+
+def _scaled_error(X, Y, scale_cov):
+    """max |X - Y| in correlation units of the covariance scale_cov."""
+    s = np.sqrt(np.diag(scale_cov))
+    return np.abs((X - Y) / np.outer(s, s)).max()
+
+
+def test_shapes_and_names(plant):
+    d = discretize(plant, DT)
+    n, m = plant.n_states, plant.n_inputs
+    assert d.Phi.shape == (n, n) and d.Gamma.shape == (n, m) and d.Qd.shape == (n, n)
+    assert d.input_names == plant.input_names and d.state_names == plant.state_names
+    assert d.noise_inputs == ("road_noise",)
+    assert d.dt_s == DT
+    np.testing.assert_array_equal(d.C, plant.C)
+    np.testing.assert_array_equal(d.D, plant.D)
+    with pytest.raises(ValueError):
+        d.Phi[0, 0] = 1.0  # frozen
+
+
+def test_phi_is_matrix_exponential(plant):
+    d = discretize(plant, DT)
+    np.testing.assert_allclose(d.Phi, sla.expm(plant.A * DT), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("inp", ["force_front_n", "force_rear_n", "road_noise"])
+def test_zoh_step_invariance_closed_form(plant, inp):
+    """x[k] from the recursion with a held unit step equals A^-1 (e^{A t_k} - I) b."""
+    d = discretize(plant, DT)
+    j = plant.input_names.index(inp)
+    b = plant.B[:, j]
+    Ainv_b = np.linalg.solve(plant.A, b)
+    x = np.zeros(plant.n_states)
+    worst = 0.0
+    for k in range(1, 301):                      # 3 s, through the body modes
+        x = d.Phi @ x + d.Gamma[:, j]
+        exact = sla.expm(plant.A * (k * DT)) @ Ainv_b - Ainv_b
+        scale = np.abs(Ainv_b) + np.abs(exact) + 1e-300
+        worst = max(worst, np.max(np.abs(x - exact) / scale.max()))
+    assert worst < 1e-9
+
+
+def test_zoh_step_invariance_ode_solver(params):
+    """Half car, front force step: recursion vs a stiff ODE solver at the sample times."""
+    sys = half_car(params)
+    d = discretize(sys, DT)
+    j = sys.input_names.index("force_front_n")
+    b = sys.B[:, j]
+    times = DT * np.arange(0, 201)
+    sol = solve_ivp(lambda t, x: sys.A @ x + b, (0, times[-1]), np.zeros(sys.n_states),
+                    method="Radau", t_eval=times, rtol=1e-11, atol=1e-16)
+    x = np.zeros(sys.n_states)
+    xs = [x]
+    for _ in times[1:]:
+        x = d.Phi @ x + d.Gamma[:, j]
+        xs.append(x)
+    xs = np.array(xs)
+    scale = np.abs(sol.y.T).max(axis=0)
+    scale = np.maximum(scale, 1e-9 * scale.max())    # road states stay exactly zero
+    assert np.max(np.abs(xs - sol.y.T) / scale) < 1e-6   # limited by the ODE tolerances
+    # The outputs too (y = C x + D u with u = 1 held).
+    y_d = xs @ sys.C.T + sys.D[:, j]
+    y_c = sol.y.T @ sys.C.T + sys.D[:, j]
+    np.testing.assert_allclose(y_d, y_c, atol=1e-6 * np.abs(y_c).max())
+
+
+def test_qd_matches_fine_grid_quadrature(plant):
+    """Qd = int_0^dt e^{As} g g^T e^{A^T s} ds against composite Simpson on 2000 intervals."""
+    d = discretize(plant, DT)
+    g = plant.B[:, [plant.input_names.index("road_noise")]]
+    n_int = 2000
+    ds = DT / n_int
+    step = sla.expm(plant.A * ds)
+    E = np.eye(plant.n_states)
+    acc = np.zeros((plant.n_states, plant.n_states))
+    for i in range(n_int + 1):
+        w = 1.0 if i in (0, n_int) else (4.0 if i % 2 else 2.0)
+        v = E @ g
+        acc += w * (v @ v.T)
+        E = step @ E
+    Q_num = acc * ds / 3.0
+    assert _scaled_error(d.Qd, Q_num, d.Qd) < 1e-8
+    # Symmetric positive semidefinite.
+    np.testing.assert_array_equal(d.Qd, d.Qd.T)
+    assert np.linalg.eigvalsh(d.Qd).min() > -1e-12 * np.abs(d.Qd).max()
+
+
+@pytest.mark.parametrize("dt", [DT, DT / 12])
+def test_discrete_lyapunov_gives_continuous_covariance(plant, dt):
+    """P = Phi P Phi^T + Qd is solved by the continuous stationary covariance."""
+    d = discretize(Passive().closed_loop(plant), dt)
+    P = state_covariance(Passive().closed_loop(plant))
+    Pd = sla.solve_discrete_lyapunov(d.Phi, d.Qd)
+    assert _scaled_error(Pd, P, P) < 1e-7
+    # The Gamma (zoh) increment covariance is NOT Qd: it misses the within-step filtering.
+    Qz = d.Gamma @ d.Gamma.T / dt
+    assert _scaled_error(Qz, d.Qd, d.Qd) > 1e-3
+
+
+def test_covariance_factor_reproduces_qd(plant):
+    d = discretize(plant, DT)
+    L = covariance_factor(d.Qd)
+    assert L.shape[0] == plant.n_states and 1 <= L.shape[1] <= plant.n_states
+    assert _scaled_error(L @ L.T, d.Qd, d.Qd) < 1e-10
+    # A rank-one matrix gives one column.
+    v = np.arange(1.0, 5.0)
+    L1 = covariance_factor(np.outer(v, v))
+    assert L1.shape == (4, 1)
+    np.testing.assert_allclose(L1 @ L1.T, np.outer(v, v), rtol=1e-12)
+
+
+def test_van_loan_integrates_a_scalar_exactly():
+    """1-D: int_0^dt e^{2as} g^2 ds = g^2 (e^{2a dt} - 1) / (2a)."""
+    a, g, dt = -3.0, 2.0, 0.1
+    Q = van_loan_covariance(np.array([[a]]), np.array([[g]]), dt)
+    assert Q[0, 0] == pytest.approx(g ** 2 * np.expm1(2 * a * dt) / (2 * a), rel=1e-13)
+
+
+@pytest.mark.parametrize("bad", [0.0, -0.01, float("nan"), float("inf"), "x", None, True])
+def test_bad_step(plant, bad):
+    with pytest.raises(ParameterError, match="dt_s"):
+        discretize(plant, bad)
+
+
+def test_unknown_noise_input(plant):
+    with pytest.raises(ParameterError, match="noise_inputs"):
+        discretize(plant, DT, noise_inputs=["wind"])
