@@ -47,8 +47,8 @@ def balance(A: np.ndarray, B: np.ndarray, C: np.ndarray):
     Cb = C * t[None, :]
     bn = np.linalg.norm(Bb, axis=0)
     cn = np.linalg.norm(Cb, axis=1)
-    Bb = Bb[:, bn > 0] / bn[bn > 0]
-    Cb = Cb[cn > 0] / cn[cn > 0, None]
+    Bb = Bb / np.where(bn > 0, bn, 1.0)          # zero columns (rows) stay zero
+    Cb = Cb / np.where(cn > 0, cn, 1.0)[:, None]
     return Ab, Bb, Cb, t
 
 
