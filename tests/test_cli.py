@@ -1,0 +1,110 @@
+"""CLI: main([...]) with JSON on stdout, one-line errors, exit codes."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from ridelab import __version__
+from ridelab.cli import main
+from ridelab.models.signals import SIGNALS
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_analyze_json_has_all_14_signals(capsys):
+    code, out, err = run(capsys, "analyze", "--controller", "passive", "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert set(data["rms"]) == set(SIGNALS)
+    assert data["rms"]["force_front_n"] == 0.0
+    assert 0.3 < data["rms"]["head_acc_m_s2"] < 0.7
+
+
+def test_analyze_road_class_and_speed_scale_as_expected(capsys):
+    """RMS scales with sqrt(Gd): class C has 4x the PSD of class B -> 2x the RMS."""
+    _, out_b, _ = run(capsys, "analyze", "--json", "--road-class", "B")
+    _, out_c, _ = run(capsys, "analyze", "--json", "--road-class", "C")
+    b, c = json.loads(out_b)["rms"], json.loads(out_c)["rms"]
+    assert c["sws_front_m"] / b["sws_front_m"] == pytest.approx(2.0, rel=1e-9)
+
+
+def test_structure_json(capsys):
+    code, out, _ = run(capsys, "structure", "--json")
+    data = json.loads(out)
+    assert code == 0 and "tol" in data
+    for form in ("minimal", "paper_form"):
+        for key in ("ctrb_u", "ctrb_w", "obsv", "hidden_modes"):
+            assert isinstance(data[form][key], int)
+    assert data["paper_form"]["hidden_modes"] == 2 and data["minimal"]["hidden_modes"] == 0
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["analyze", "--speed", "-3"], "'speed_m_s' parameter of Road"),
+    (["analyze", "--speed", "0"], "'speed_m_s' parameter of Road"),
+    (["analyze", "--road-class", "Z"], "'iso_class' parameter of Road"),
+    (["analyze", "--params", "no-such-file.toml"], "readable TOML file"),
+    (["analyze", "--controller", "fuzzy"], "--controller"),
+    (["analyze", "--speed", "fast"], "invalid float value"),
+    (["frobnicate"], "invalid choice"),
+])
+def test_bad_input_is_one_line_and_exit_2(capsys, argv, needle):
+    code, out, err = run(capsys, *argv)
+    assert code == 2
+    assert needle in err
+    assert err.count("\n") == 1 and err.startswith("ridelab: error:")
+    assert "Traceback" not in err
+
+
+def test_bad_params_file(capsys, tmp_path):
+    from ridelab.params import dumps_parameters, paper_parameters
+    bad = tmp_path / "bad.toml"
+    bad.write_text(dumps_parameters(paper_parameters()).replace("body_mass_kg = 690.0",
+                                                                "body_mass_kg = -690.0"))
+    code, _, err = run(capsys, "analyze", "--params", str(bad))
+    assert code == 2 and "'body_mass_kg' parameter of HalfCar" in err and "-690.0" in err
+
+
+def test_params_command_round_trips(capsys, tmp_path):
+    code, out, _ = run(capsys, "params")
+    path = tmp_path / "p.toml"
+    path.write_text(out)
+    code2, out2, _ = run(capsys, "analyze", "--params", str(path), "--json")
+    assert code == 0 and code2 == 0
+
+
+def test_reproduce_writes_report(capsys, tmp_path):
+    code, out, err = run(capsys, "reproduce", "--out", str(tmp_path / "rep"), "--json")
+    assert code == 0
+    summary = json.loads((tmp_path / "rep" / "summary.json").read_text())
+    keys = {e["key"] for e in summary["entries"]}
+    assert "table4.passive.rms.head_acc_m_s2" in keys
+    for e in summary["entries"]:
+        assert {"paper", "ridelab", "unit", "ratio", "verdict"} <= set(e)
+    md = (tmp_path / "rep" / "report.md").read_text()
+    assert "Table 4, passive column" in md and "Not built yet" in md
+    assert (tmp_path / "rep" / "tables" / "table4_passive.csv").exists()
+    assert "stage" in err          # progress on stderr
+
+
+def test_version_and_module_entry_point():
+    res = subprocess.run([sys.executable, "-m", "ridelab", "--version"], capture_output=True,
+                         text=True, check=True)
+    assert res.stdout.strip() == f"ridelab {__version__}"
+    res = subprocess.run([sys.executable, "-m", "ridelab", "--help"], capture_output=True,
+                         text=True, check=True)
+    for cmd in ("analyze", "structure", "simulate", "reproduce"):
+        assert cmd in res.stdout
+
+
+@pytest.mark.parametrize("cmd", ["analyze", "structure", "simulate", "reproduce", "params"])
+def test_every_command_has_help(cmd, capsys):
+    with pytest.raises(SystemExit) as info:
+        main([cmd, "--help"])
+    assert info.value.code == 0
+    assert "usage" in capsys.readouterr().out
