@@ -25,6 +25,9 @@ The accelerations carry the feedthrough of u (Dy != 0), so the estimator uses y 
 
     xh' = A xh + B u + L (y - Cy xh - Dy u),   L = P Cy' R_c^-1,   u = -K xh.
 
+The design is continuous-time; ``info["fastest_estimator_pole_hz"]`` tells how fast the
+filter is (with the packaged sensor noise about 93 Hz, above the 50 Hz Nyquist frequency of a
+100 Hz sampled implementation: a sampled implementation should use the discrete filter).
 The estimator always uses the Padé rear delay (a finite-dimensional model) whatever the
 parameters' ``road.rear_delay``; the plant it is applied to may use the exact delay.
 """
@@ -330,6 +333,9 @@ class LQGDesign:
             "kalman_gain": _frozen(L),
             "regulator_poles": _frozen_complex(reg_poles),
             "estimator_poles": _frozen_complex(est_poles),
+            # continuous-time design: compare with the Nyquist frequency of a sampled
+            # implementation (50 Hz at dt = 0.01 s) before discretising the filter
+            "fastest_estimator_pole_hz": float(np.abs(est_poles).max() / (2 * np.pi)),
         }
         ctrl = OutputFeedback(Ac, L, Kc, np.zeros((len(cu), len(iy))), S.MEASUREMENTS,
                               ctrl_states, name="lqg", info=info)
