@@ -1,0 +1,481 @@
+"""H-infinity state feedback by the game Riccati equation (gamma-iteration), pure arrays.
+
+Problem: dx/dt = A x + B1 w + B2 u, z = C1 x + D12 u (no w -> z feedthrough), u = K x; find
+the infimum gamma_min of gamma with ||T_zw||_inf < gamma and the central controller at a
+given gamma > gamma_min.
+
+General D12 (full column rank) is normalised in the standard way (Zhou, Doyle & Glover,
+*Robust and Optimal Control*, sec. 14.7 and 16.x): with R = D12'D12, the substitution
+u = -R^-1 D12'C1 x + v removes the cross term, leaving
+
+    Ab = A - B2 R^-1 D12'C1,   Q = C1'(I - D12 R^-1 D12')C1  (>= 0),
+
+and gamma is achievable iff the game ARE
+
+    Ab'X + X Ab + X (gamma^-2 B1 B1' - B2 R^-1 B2') X + Q = 0                       (R1)
+
+has a stabilising solution X >= 0, i.e. the Hamiltonian
+H(gamma) = [[Ab, gamma^-2 B1B1' - B2 R^-1 B2'], [-Q, -Ab']] has no imaginary-axis eigenvalue
+and X = X2 X1^-1 from its stable invariant subspace is PSD. The central controller is
+
+    K = -R^-1 (B2'X + D12'C1).                                                      (R2)
+
+Assumptions, checked by :func:`check_state_feedback_structure`: (A, B2) stabilisable (PBH
+test on the eigenvalues with Re >= 0), D12 full column rank, and the LQ Hamiltonian
+(gamma = inf) hyperbolic, i.e. [A - jwI, B2; C1, D12] has full column rank for every w.
+
+Speed: the bracket and the root are found on the cheap eigenvalue-only test. Near gamma_min a
+pair of eigenvalues of H meets the imaginary axis at j w0: lambda = j w0 + delta with
+delta^2 ~ c (gamma - gamma_min) on *both* sides (real delta above, imaginary below). The
+signed function g = sigma^2 (hyperbolic: the pair -+sigma + j w) or -(dw/2)^2 (the pair
+j w1, j w2 on the axis) is therefore smooth and ~linear through the root, and Brent's method
+converges in a handful of 2n x 2n eigenvalue computations. The final gamma is certified by
+the full test (invariant subspace, X >= 0, residual). If the final full test fails although
+H is hyperbolic (the other way to lose feasibility: X loses definiteness or blows up), the
+iteration falls back to bisection on the full test.
+
+Numerics: the data are first scaled (:func:`scale_hinf_problem`) by a diagonal state
+similarity T, a diagonal input scaling Su and scalar output/disturbance scalings cz, cw (all
+powers of 2, so exact in floating point): gamma_scaled = cz cw gamma exactly, the gain maps
+back as K = Su K_scaled T^-1. Every Riccati solution is residual-checked; SciPy's ARE solvers
+are not used (they can return a wrong answer near gamma_min without raising).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import scipy.linalg as sla
+from scipy.optimize import brentq
+
+from ..errors import ModelStructureError, SolverError
+
+#: Relative residual of (R1) above which a Riccati solution is rejected.
+RICCATI_RTOL = 1e-7
+#: Eigenvalues with |Re| < HYPERBOLIC_RTOL * |lambda| count as on the imaginary axis.
+HYPERBOLIC_RTOL = 1e-10
+#: Relative singular-value threshold of the PBH and rank tests.
+RANK_RTOL = 1e-9
+
+
+def _pow2(x: np.ndarray | float) -> np.ndarray:
+    return 2.0 ** np.round(np.log2(np.asarray(x, float)))
+
+
+@dataclass(frozen=True)
+class Scaling:
+    """x = T x_s, u = Su u_s, w = cw^-1 w_s... precisely: the scaled data are
+    A_s = T^-1 A T, B1_s = cw T^-1 B1, B2_s = T^-1 B2 Su, C1_s = cz C1 T, D12_s = cz D12 Su,
+    so that T_s = cz cw T_zw and gamma_s = cz cw gamma; K = Su K_s T^-1."""
+
+    t: np.ndarray
+    su: np.ndarray
+    cw: float
+    cz: float
+
+    @property
+    def gamma_factor(self) -> float:
+        return self.cz * self.cw
+
+    def gain_from_scaled(self, Ks: np.ndarray) -> np.ndarray:
+        return (self.su[:, None] * Ks) / self.t[None, :]
+
+    def gain_to_scaled(self, K: np.ndarray) -> np.ndarray:
+        return (K / self.su[:, None]) * self.t[None, :]
+
+
+def scale_hinf_problem(A, B1, B2, C1, D12):
+    """Scaled data (A_s, B1_s, B2_s, C1_s, D12_s) and the :class:`Scaling` used.
+
+    T balances the augmented matrix [[A, B1, B2], [C1, 0, D12]] (LAPACK gebal, powers of 2,
+    padded square); then cz makes max|C1 T| ~ 1, Su makes the columns of [T^-1 B2; cz D12]
+    unit length, cw makes |T^-1 B1| ~ 1.
+    """
+    n, mw, mu, p = A.shape[0], B1.shape[1], B2.shape[1], C1.shape[0]
+    N = n + max(mw + mu, p)
+    M = np.zeros((N, N))
+    M[:n, :n] = A
+    M[:n, n:n + mw] = B1
+    M[:n, n + mw:n + mw + mu] = B2
+    M[n:n + p, :n] = C1
+    M[n:n + p, n + mw:n + mw + mu] = D12
+    _, (s, _) = sla.matrix_balance(M, permute=False, separate=True)
+    t = s[:n]
+    As = (A * t[None, :]) / t[:, None]
+    B1s, B2s, C1s = B1 / t[:, None], B2 / t[:, None], C1 * t[None, :]
+    cz = float(_pow2(1.0 / max(np.abs(C1s).max(), 1e-300)))
+    C1s = cz * C1s
+    D12s = cz * D12
+    col = np.sqrt((B2s ** 2).sum(0) + (D12s ** 2).sum(0))
+    su = _pow2(1.0 / np.where(col > 0, col, 1.0))
+    B2s, D12s = B2s * su[None, :], D12s * su[None, :]
+    cw = float(_pow2(1.0 / max(np.abs(B1s).max(), 1e-300)))
+    B1s = cw * B1s
+    return (As, B1s, B2s, C1s, D12s), Scaling(t, su, cw, cz)
+
+
+def _as_arrays(A, B1, B2, C1, D12):
+    A = np.asarray(A, float)
+    n = A.shape[0]
+    if A.ndim != 2 or A.shape != (n, n):
+        raise ValueError(f"A must be square, got shape {A.shape}")
+    B1 = np.asarray(B1, float).reshape(n, -1)
+    B2 = np.asarray(B2, float).reshape(n, -1)
+    C1 = np.asarray(C1, float).reshape(-1, n)
+    D12 = np.asarray(D12, float).reshape(C1.shape[0], B2.shape[1])
+    for name, M in (("A", A), ("B1", B1), ("B2", B2), ("C1", C1), ("D12", D12)):
+        if not np.all(np.isfinite(M)):
+            raise ValueError(f"{name} has non-finite entries")
+    return A, B1, B2, C1, D12
+
+
+def regularise_d12(C1, D12, epsilon: float):
+    """Append epsilon * u to the performance output (rows [0, eps I]): the standard
+    regularisation when D12 lacks full column rank. Returns (C1_aug, D12_aug)."""
+    mu = D12.shape[1]
+    return (np.vstack([C1, np.zeros((mu, C1.shape[1]))]),
+            np.vstack([D12, epsilon * np.eye(mu)]))
+
+
+def check_state_feedback_structure(A, B1, B2, C1, D12) -> dict[str, Any]:
+    """Check the assumptions of the H-inf state-feedback problem; raise
+    :class:`ModelStructureError` naming the failing mode.
+
+    * D12 full column rank (sigma_min / sigma_max > RANK_RTOL);
+    * (A, B2) stabilisable: PBH test, for every eigenvalue lambda with Re >= -RANK_RTOL |A|,
+      rank [A - lambda I, B2] = n (on the balanced data);
+    * no imaginary-axis invariant zero of (A, B2, C1, D12): the LQ Hamiltonian (gamma = inf)
+      is hyperbolic.
+    """
+    (As, B1s, B2s, C1s, D12s), sc = scale_hinf_problem(*_as_arrays(A, B1, B2, C1, D12))
+    n = As.shape[0]
+    sv = np.linalg.svd(D12s, compute_uv=False)
+    if sv.size == 0 or sv[-1] <= RANK_RTOL * max(sv[0], 1e-300):
+        raise ModelStructureError(
+            f"D12 (the direct effect of the control inputs on the performance output) must "
+            f"have full column rank {D12s.shape[1]}; its singular values are {sv}. Add an "
+            f"input penalty (regularise_d12 / L2GainDesign(input_penalty=...)).")
+    ev = np.linalg.eigvals(As)
+    anorm = max(np.linalg.norm(np.hstack([As, B2s]), 2), 1e-300)
+    bad = []
+    for lam in ev[ev.real >= -RANK_RTOL * anorm]:
+        s_u = np.linalg.svd(np.hstack([As - lam * np.eye(n), B2s]), compute_uv=False)[-1]
+        if s_u <= 1e3 * RANK_RTOL * anorm + 10 * abs(lam.real):
+            s_w = np.linalg.svd(np.hstack([As - lam * np.eye(n), B1s]), compute_uv=False)[-1]
+            s_z = np.linalg.svd(np.vstack([As - lam * np.eye(n), C1s]), compute_uv=False)[-1]
+            bad.append((lam, s_u / anorm, s_w / anorm, s_z / anorm))
+    if bad:
+        desc = "; ".join(
+            f"lambda = {lam:.3g} (PBH sigma_min/|[A B2]|: from u {su:.1e}, from w {sw:.1e}, "
+            f"observability from z {sz:.1e})" for lam, su, sw, sz in bad)
+        raise ModelStructureError(
+            f"(A, B2) is not stabilisable: {len(bad)} eigenvalue(s) with Re >= 0 cannot be "
+            f"moved by the control inputs: {desc}. No gain makes the closed loop stable, so "
+            f"no finite gamma exists (the strict LMI (54) is infeasible for every gamma).",
+        )
+    R = D12s.T @ D12s
+    Ri = np.linalg.inv(R)
+    Ab = As - B2s @ Ri @ D12s.T @ C1s
+    Q = C1s.T @ (np.eye(C1s.shape[0]) - D12s @ Ri @ D12s.T) @ C1s
+    Hlq = np.block([[Ab, -B2s @ Ri @ B2s.T], [-Q, -Ab.T]])
+    evh = np.linalg.eigvals(Hlq)
+    axis = np.abs(evh.real) <= 1e3 * HYPERBOLIC_RTOL * np.maximum(np.abs(evh), 1.0)
+    if axis.any():
+        raise ModelStructureError(
+            f"[A - jwI, B2; C1, D12] loses column rank on the imaginary axis (invariant zero "
+            f"or hidden mode at {np.unique(np.round(evh[axis], 6))}): the H-inf state-feedback "
+            f"Riccati theory does not apply and the infimum is not attained by the LMI.")
+    return {"d12_singular_values": sv / sc.cz, "pbh_checked_eigenvalues": int(
+        (ev.real >= -RANK_RTOL * anorm).sum())}
+
+
+class _Game:
+    """Precomputed scaled data of the game Hamiltonian H(gamma) (scaled coordinates)."""
+
+    def __init__(self, As, B1s, B2s, C1s, D12s):
+        self.n = As.shape[0]
+        self.As = As
+        R = D12s.T @ D12s
+        self.Ri = np.linalg.inv(R)
+        self.B2s, self.D12s, self.C1s, self.B1s = B2s, D12s, C1s, B1s
+        self.Ab = As - B2s @ self.Ri @ D12s.T @ C1s
+        self.Q = C1s.T @ (np.eye(C1s.shape[0]) - D12s @ self.Ri @ D12s.T) @ C1s
+        self.Q = 0.5 * (self.Q + self.Q.T)
+        self.S1 = B1s @ B1s.T
+        self.S2 = B2s @ self.Ri @ B2s.T
+        self.H = np.block([[self.Ab, -self.S2], [-self.Q, -self.Ab.T]])
+        self.evals = 0
+
+    def hamiltonian(self, gamma: float) -> np.ndarray:
+        H = self.H.copy()
+        H[:self.n, self.n:] += self.S1 / gamma ** 2
+        return H
+
+    def g(self, gamma: float) -> float:
+        """Signed, ~linear hyperbolicity measure (> 0 iff no eigenvalue on the axis)."""
+        self.evals += 1
+        ev = sla.eigvals(self.hamiltonian(gamma), overwrite_a=True, check_finite=False)
+        mag = np.maximum(np.abs(ev), 1e-300)
+        on = np.abs(ev.real) <= HYPERBOLIC_RTOL * mag
+        if not on.any():
+            return float((np.abs(ev.real) / mag).min() ** 2)
+        w = np.sort(ev[on].imag[ev[on].imag >= 0])
+        if w.size >= 2:
+            gap = np.diff(w)
+            k = int(np.argmin(gap / np.maximum(w[1:], 1e-300)))
+            return -float((0.5 * gap[k] / max(w[k + 1], 1e-300)) ** 2) - 1e-300
+        return -1e-300
+
+    def riccati(self, gamma: float):
+        """Stabilising X of (R1) by the ordered real Schur form, or None with a reason."""
+        H = self.hamiltonian(gamma)
+        n = self.n
+        T, U, sdim = sla.schur(H, output="real", sort="lhp", check_finite=False)
+        if sdim != n:
+            return None, "imaginary_axis"
+        U11, U21 = U[:n, :n], U[n:, :n]
+        if np.linalg.cond(U11) > 1e12:
+            return None, "x_unbounded"
+        X = np.linalg.solve(U11.T, U21.T).T
+        X = 0.5 * (X + X.T)
+        xe = np.linalg.eigvalsh(X)
+        if xe[0] < -1e-9 * max(abs(xe[-1]), 1e-300):
+            return None, "x_not_psd"
+        return X, "ok"
+
+    def residual(self, X: np.ndarray, gamma: float) -> float:
+        S = self.S1 / gamma ** 2 - self.S2
+        Res = self.Ab.T @ X + X @ self.Ab + X @ S @ X + self.Q
+        scale = (2 * np.abs(self.Ab).max() * np.abs(X).max()
+                 + np.abs(X @ S @ X).max() + np.abs(self.Q).max())
+        return float(np.abs(Res).max() / max(scale, 1e-300))
+
+    def gain(self, X: np.ndarray) -> np.ndarray:
+        return -self.Ri @ (self.B2s.T @ X + self.D12s.T @ self.C1s)          # (R2)
+
+
+@dataclass
+class RiccatiResult:
+    """gamma_min (certified feasible, original units) and, if asked, the central gain."""
+
+    gamma_min: float
+    gamma_lower: float
+    gamma: float | None = None
+    K: np.ndarray | None = None
+    X_scaled: np.ndarray | None = None
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+def _initial_gamma(game: _Game) -> float:
+    """A cheap scale of gamma (scaled units): the largest open-loop sigma_max(G_zw(j w)) over
+    w = 0 and the pole frequencies of the lightly damped modes. Only a starting point."""
+    ev = np.linalg.eigvals(game.As)
+    freqs = np.unique(np.round(np.concatenate([[0.0], np.abs(ev.imag[ev.imag > 0])]), 9))
+    A, B, C = game.As, game.B1s, game.C1s
+    n = A.shape[0]
+    best = 0.0
+    for w in freqs[:12]:
+        G = C @ np.linalg.solve(1j * w * np.eye(n) - A, B)
+        best = max(best, float(np.linalg.svd(G, compute_uv=False)[0]))
+    return best if np.isfinite(best) and best > 0 else 1.0
+
+
+class _Tracker:
+    """g as a function of s = gamma^-2 (the Hamiltonian is affine in s, and g ~ c (s* - s)
+    near the root), recording the tightest feasible / infeasible s."""
+
+    def __init__(self, game: _Game):
+        self.game = game
+        self.s_feas = 0.0          # s = 0 (gamma = inf) is hyperbolic: structure check
+        self.s_infeas = np.inf
+
+    def __call__(self, s: float) -> float:
+        v = self.game.g(1.0 / np.sqrt(s)) if s > 0 else 1.0
+        if v > 0:
+            self.s_feas = max(self.s_feas, s)
+        else:
+            self.s_infeas = min(self.s_infeas, s)
+        return v
+
+
+def _modal_peak(game: _Game) -> float | None:
+    """gamma (scaled) at which H(gamma) first gets an imaginary-axis eigenvalue, for a
+    scalar disturbance (B1 one column), from the rank-one structure of H in s = gamma^-2:
+
+        H(s) = H0 + s U V',  U = [B1; 0], V' = [0, B1'],  H0 = H(gamma = inf) (LQ),
+        det(j w I - H(s)) = det(j w I - H0) (1 - s F(j w)),  F(j w) = V'(j w I - H0)^-1 U,
+
+    and F(j w) is real for a Hamiltonian H0, so j w is an eigenvalue exactly when
+    gamma^2 = F(j w): the hyperbolicity root is gamma_h = sqrt(max_w F(j w)). F is evaluated
+    in the modal form of H0 on a log grid plus the eigenfrequencies (its peaks are as sharp as
+    the lightly damped Hamiltonian modes), and the best points are refined by Newton steps on
+    F'(w) = 0. Returns None if the estimate is unusable (then the bracketing search runs).
+    """
+    if game.B1s.shape[1] != 1:
+        return None
+    n = game.n
+    lam, V = np.linalg.eig(game.H)
+    U = np.concatenate([game.B1s[:, 0], np.zeros(n)])
+    try:
+        wu = np.linalg.solve(V, U)
+    except np.linalg.LinAlgError:
+        return None
+    c = (np.concatenate([np.zeros(n), game.B1s[:, 0]]) @ V) * wu     # residues of F
+    mag = np.abs(lam)
+    lo, hi = max(mag.min() / 10.0, 1e-6), mag.max() * 10.0
+    om = np.concatenate([[0.0], np.geomspace(lo, hi, 400), np.abs(lam.imag)])
+
+    def F(w):
+        d = 1j * np.atleast_1d(w)[:, None] - lam[None, :]
+        return (c[None, :] / d).sum(1).real
+
+    vals = F(om)
+    if not np.all(np.isfinite(vals)):
+        return None
+    best = 0.0
+    for k in np.argsort(vals)[-4:]:
+        w, f = float(om[k]), float(vals[k])
+        for _ in range(30):                   # Newton on F'(w) = 0, safeguarded
+            d = 1j * w - lam
+            f1 = float((-1j * c / d ** 2).sum().real)
+            f2 = float((-2.0 * c / d ** 3).sum().real)
+            if not f2 < 0:
+                break
+            step = -f1 / f2
+            while True:
+                fn = float(F(w + step)[0])
+                if fn >= f or abs(step) < 1e-14 * max(abs(w), 1.0):
+                    break
+                step *= 0.5
+            if fn < f:
+                break
+            w, f = w + step, fn
+            if abs(step) <= 1e-13 * max(abs(w), 1.0):
+                break
+        best = max(best, f)
+    return float(np.sqrt(best)) if best > 0 and np.isfinite(best) else None
+
+
+def _root_s(game: _Game, rtol: float, s_max: float = 1e28,
+            gamma_start: float | None = None) -> tuple[float, float]:
+    """(s_feasible, s_infeasible) bracketing the hyperbolicity root, relative width ~rtol."""
+    tr = _Tracker(game)
+    g0 = game.g(1e150)                        # ~ the LQ Hamiltonian
+    s1 = 1.0 / (gamma_start or _initial_gamma(game)) ** 2
+    g1 = tr(s1)
+    s_prev, g_prev = 0.0, g0
+    while g1 > 0:                             # extrapolate (secant in s) until infeasible
+        slope = (g1 - g_prev) / (s1 - s_prev)
+        step = s1 * 4.0 if slope >= 0 else min(max(s1 - g1 / slope, s1 * 1.5), s1 * 100.0)
+        s_prev, g_prev, s1 = s1, g1, 1.1 * step if slope < 0 else step
+        if s1 > s_max:
+            raise SolverError("the Hamiltonian stays hyperbolic for every tested gamma down "
+                              f"to {s_max ** -0.5:.3g} (scaled); gamma_min is ~0",
+                              status="gamma_zero")
+        g1 = tr(s1)
+    lo = tr.s_feas
+    brentq(tr, lo, tr.s_infeas, xtol=1e-300, rtol=rtol, maxiter=200)
+    return tr.s_feas, tr.s_infeas
+
+
+def _central(game: _Game, gamma_s: float):
+    X, why = game.riccati(gamma_s)
+    if X is None:
+        return None, why, None
+    res = game.residual(X, gamma_s)
+    if not res <= RICCATI_RTOL:
+        return None, f"residual {res:.2e}", None
+    K = game.gain(X)
+    Aw = game.Ab + (game.S1 / gamma_s ** 2 - game.S2) @ X   # = A + B2 K + gamma^-2 B1B1'X
+    if not np.linalg.eigvals(Aw).real.max() < 0:
+        return None, "not_stabilising", None
+    return X, "ok", {"riccati_residual_rel": res, "K_scaled": K}
+
+
+def hinf_gamma_riccati(A, B1, B2, C1, D12, rtol: float = 1e-7, margin: float | None = None,
+                       check_structure: bool = True) -> RiccatiResult:
+    """gamma_min of the H-inf state-feedback problem by game-Riccati gamma-iteration.
+
+    Returns a :class:`RiccatiResult`; ``gamma_min`` is the smallest gamma found whose Riccati
+    solution passed the full test (stabilising, PSD, residual <= RICCATI_RTOL), and
+    ``gamma_lower`` an infeasible value, ``gamma_min / gamma_lower - 1 <= ~rtol``. With
+    ``margin``, also the central controller (R2) at gamma = (1 + margin) gamma_min in
+    ``K`` (original units, u = K x). Raises :class:`ModelStructureError` if the problem's
+    assumptions fail and :class:`SolverError` if the iteration cannot certify a gamma.
+    """
+    t0 = time.perf_counter()
+    A, B1, B2, C1, D12 = _as_arrays(A, B1, B2, C1, D12)
+    if check_structure:
+        check_state_feedback_structure(A, B1, B2, C1, D12)
+    data, sc = scale_hinf_problem(A, B1, B2, C1, D12)
+    game = _Game(*data)
+    est = _modal_peak(game)
+    method = "modal_peak"
+    if est is not None and game.g(est * (1 + rtol)) > 0 and game.g(est * (1 - rtol)) <= 0:
+        cand, lo = est * (1 + rtol), est * (1 - rtol)
+    else:
+        method = "brent_hamiltonian"
+        s_feas, s_infeas = _root_s(game, rtol, gamma_start=est)
+        lo = 1.0 / np.sqrt(s_infeas)
+        cand = 1.0 / np.sqrt(s_feas) if s_feas > 0 else np.inf
+    X, why, extra = _central(game, cand)
+    if X is None:
+        # fall back: bisection on the full test above the hyperbolicity root
+        method = "bisection_full_test"
+        lo_f, hi_f = max(lo, cand / (1 + rtol)), cand
+        while True:
+            hi_f *= 2.0
+            if hi_f > 1e14:
+                raise SolverError("no gamma passes the full Riccati test", status=why)
+            X, why2, extra = _central(game, hi_f)
+            if X is not None:
+                break
+            lo_f = hi_f
+        while hi_f / lo_f - 1 > rtol:
+            mid = np.sqrt(lo_f * hi_f)
+            Xm, _, em = _central(game, mid)
+            if Xm is None:
+                lo_f = mid
+            else:
+                hi_f, X, extra = mid, Xm, em
+        cand, lo = hi_f, lo_f
+    gamma_min = cand / sc.gamma_factor
+    info = {"method": method, "hamiltonian_evaluations": game.evals,
+            "riccati_residual_rel_at_gamma_min": extra["riccati_residual_rel"],
+            "scaling": sc}
+    out = RiccatiResult(gamma_min, (lo if lo > 0 else 0.0) / sc.gamma_factor, info=info)
+    if margin is not None:
+        gam_s = cand * (1.0 + margin)
+        Xc, why, ex = _central(game, gam_s)
+        if Xc is None:
+            raise SolverError(f"the central Riccati controller at gamma = {gam_s / sc.gamma_factor:.6g} "
+                              f"failed", status=why)
+        out.gamma = gam_s / sc.gamma_factor
+        out.K = sc.gain_from_scaled(ex["K_scaled"])
+        out.X_scaled = Xc
+        info["riccati_residual_rel"] = ex["riccati_residual_rel"]
+    info["solve_time_s"] = time.perf_counter() - t0
+    return out
+
+
+def hinf_central_gain(A, B1, B2, C1, D12, gamma: float) -> tuple[np.ndarray, dict[str, Any]]:
+    """Central H-inf state-feedback gain (R2) at a given gamma (original units).
+
+    Raises :class:`SolverError` (status: imaginary_axis, x_not_psd, x_unbounded, residual,
+    not_stabilising) if gamma is not achievable or the solution fails its checks.
+    """
+    A, B1, B2, C1, D12 = _as_arrays(A, B1, B2, C1, D12)
+    data, sc = scale_hinf_problem(A, B1, B2, C1, D12)
+    game = _Game(*data)
+    X, why, ex = _central(game, gamma * sc.gamma_factor)
+    if X is None:
+        raise SolverError(f"gamma = {gamma:.6g} is not achievable by the Riccati test",
+                          status=why)
+    return sc.gain_from_scaled(ex["K_scaled"]), {"riccati_residual_rel": ex["riccati_residual_rel"]}
+
+
+__all__ = ["hinf_gamma_riccati", "hinf_central_gain", "check_state_feedback_structure",
+           "scale_hinf_problem", "regularise_d12", "Scaling", "RiccatiResult", "RICCATI_RTOL"]
