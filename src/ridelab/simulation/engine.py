@@ -38,6 +38,7 @@ seed, never on ``batch_size`` or on the other seeds.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 from numbers import Integral
 from typing import Any, Callable, Sequence
@@ -152,6 +153,28 @@ def _delay_steps(delay_s: float, dt_s: float) -> tuple[int, int]:
     raise ParameterError(_OWNER, "dt_s", f"a step for which the rear delay {delay_s:g} s is "
                          f"within a relative {DELAY_RTOL:g} of a multiple of dt/M for some "
                          f"M <= {MAX_SUBSTEPS}", dt_s)
+
+
+@dataclass(frozen=True)
+class SimulationProgress:
+    """What ``progress`` receives: ``done`` of ``total`` seed-steps (burn-in included).
+
+    ``str()`` of it is a one-line message, so ``progress=print`` works."""
+
+    done: int
+    total: int
+
+    @property
+    def fraction(self) -> float:
+        return self.done / self.total if self.total else 1.0
+
+    def __str__(self) -> str:
+        return (f"simulate: {100 * self.fraction:5.1f} % ({self.done} of {self.total} "
+                f"seed-steps)")
+
+
+#: Seconds between two progress reports (the last one is always made).
+PROGRESS_INTERVAL_S = 0.5
 
 
 # ---------------------------------------------------------------------------------------------
@@ -288,7 +311,7 @@ def simulate(system: NamedStateSpace, duration_s: float = 100.0, dt_s: float = 0
              seeds: int | Sequence[int] = 1, signals: Sequence[str] | None = None,
              noise: str = "exact", initial: str = "stationary", keep: str = "series",
              batch_size: int | None = None, burn_in_s: float | None = None,
-             progress: Callable[[int, int], Any] | None = None) -> SimulationResult:
+             progress: Callable[[SimulationProgress], Any] | None = None) -> SimulationResult:
     """Simulate a closed loop driven by unit-intensity white road noise.
 
     Parameters
@@ -318,7 +341,8 @@ def simulate(system: NamedStateSpace, duration_s: float = 100.0, dt_s: float = 0
         Simulated and discarded before t = 0 [s], rounded to whole dt. Default: 20 s for the
         exact rear delay with ``initial="stationary"``, else 0.
     progress : callable, optional
-        Called as ``progress(done, total)`` in seed-steps after each block.
+        Called with a :class:`SimulationProgress` (``done``, ``total`` seed-steps,
+        ``fraction``; its ``str`` is a message) at most every 0.5 s and once at the end.
 
     Returns
     -------
@@ -340,8 +364,8 @@ def simulate(system: NamedStateSpace, duration_s: float = 100.0, dt_s: float = 0
     else:
         raise ParameterError(_OWNER, "batch_size", "a positive integer or None", batch_size)
     if progress is not None and not callable(progress):
-        raise ParameterError(_OWNER, "progress", "a callable progress(done, total) or None",
-                             progress)
+        raise ParameterError(_OWNER, "progress", "a callable taking a SimulationProgress, "
+                             "or None", progress)
     now, rear = _check_system(system)
     if burn_in_s is None:
         burn = EXACT_DELAY_BURN_IN_S if (rear is not None and initial == "stationary") else 0.0
@@ -383,11 +407,14 @@ def simulate(system: NamedStateSpace, duration_s: float = 100.0, dt_s: float = 0
     squares = np.zeros((n_seeds, n_sig))
     total = n_seeds * (n_burn + n_steps)
     done = [0]
+    last = [-math.inf]
 
     def report(k: int) -> None:
         done[0] += k
-        if progress is not None:
-            progress(done[0], total)
+        now_s = time.monotonic()
+        if progress is not None and (done[0] >= total or now_s - last[0] >= PROGRESS_INTERVAL_S):
+            last[0] = now_s
+            progress(SimulationProgress(done[0], total))
 
     for lo in range(0, n_seeds, batch):
         hi = min(lo + batch, n_seeds)
@@ -412,5 +439,5 @@ def simulate(system: NamedStateSpace, duration_s: float = 100.0, dt_s: float = 0
                             mean_squares=squares / n_steps, metadata=meta)
 
 
-__all__ = ["simulate", "NOISE_METHODS", "INITIAL_STATES", "KEEP_MODES", "MAX_SUBSTEPS",
+__all__ = ["simulate", "SimulationProgress", "NOISE_METHODS", "INITIAL_STATES", "KEEP_MODES", "MAX_SUBSTEPS",
            "DELAY_RTOL", "EXACT_DELAY_BURN_IN_S"]
