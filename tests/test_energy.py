@@ -54,7 +54,8 @@ def lqr(plant):
 
 
 def _van_loan(A, G, dt):
-    """Exact discretisation of dx = A x dt + G dW: Phi = expm(A dt), Qd = int e^{As} G G' e^{A's}."""
+    """Exact discretisation of dx = A x dt + G dW (Van Loan):
+    Phi = expm(A dt), Qd = int_0^dt e^{As} G G' e^{A's} ds."""
     n = A.shape[0]
     M = np.zeros((2 * n, 2 * n))
     M[:n, :n] = -A

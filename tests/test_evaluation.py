@@ -11,7 +11,7 @@ import pytest
 
 from ridelab.analysis import state_covariance, stationary_rms
 from ridelab.controllers import OutputFeedback, Passive, StateFeedback
-from ridelab.controllers.evaluation import Evaluation, evaluate
+from ridelab.controllers.evaluation import evaluate
 from ridelab.controllers.lqg import LQGDesign
 from ridelab.energy import MultiLinkGeometry, stationary_power
 from ridelab.errors import ModelStructureError, ParameterError

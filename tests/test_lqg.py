@@ -6,7 +6,6 @@ import dataclasses
 
 import numpy as np
 import pytest
-import scipy.linalg as sla
 
 from ridelab.analysis import lyapunov_covariance, state_covariance
 from ridelab.controllers import OutputFeedback, Passive, StateFeedback

@@ -16,7 +16,6 @@ see :class:`ridelab.controllers.OutputFeedback`); the figures are for road noise
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any, Mapping

@@ -18,13 +18,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
-from typing import Mapping, Sequence
-
 import numpy as np
 
 from ..analysis import state_covariance
 from ..errors import DataError, ModelStructureError, ParameterError
-from ..models import signals as S
 from ..models.statespace import NamedStateSpace
 from ..params.types import Parameters
 
