@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import scipy.signal as ss
 
 from ridelab import DataError, ModelStructureError, ParameterError, paper_parameters
 from ridelab.analysis import stationary_rms

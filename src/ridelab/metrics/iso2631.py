@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Mapping, Sequence
+from typing import Mapping
 
 import numpy as np
 
@@ -307,7 +307,8 @@ def frequency_weight_series(x, fs_hz: float, name: str, axis: int = -1,
     weighted series has exactly the weighted spectrum, so its mean square equals the
     rectangle-rule sum of |W|^2 times the periodogram (tested). The wrap-around transient
     lasts about the decay time of the 0.4 Hz high-pass (~1 s); for crest factor and VDV of
-    long records it is negligible, for short ones trim the ends. W includes its phase.
+    long records it is negligible, for short ones trim the ends. W includes its phase, except
+    at the Nyquist bin of an even-length record, which must stay real (|W| is used there).
     """
     a = basic._as_signal(x, signal_name, axis)
     fs = float(fs_hz)
@@ -317,6 +318,10 @@ def frequency_weight_series(x, fs_hz: float, name: str, axis: int = -1,
     n = a.shape[axis]
     X = np.fft.rfft(a, axis=axis)
     Wf = weighting_response(name, np.fft.rfftfreq(n, 1.0 / fs))
+    if n % 2 == 0:
+        # a real record's Nyquist component is real: irfft would keep only Re(W) there and
+        # lose power; use |W| so the weighted power is |W|^2 times the periodogram in every bin
+        Wf[-1] = abs(Wf[-1])
     shape = [1] * a.ndim
     shape[axis] = Wf.size
     return np.fft.irfft(X * Wf.reshape(shape), n=n, axis=axis)

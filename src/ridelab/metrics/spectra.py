@@ -29,7 +29,7 @@ from typing import Sequence
 import numpy as np
 import scipy.signal as ss
 
-from ..errors import DataError, ModelStructureError, ParameterError
+from ..errors import ModelStructureError, ParameterError
 from ..models import signals as S
 from ..models.statespace import NamedStateSpace
 from .basic import _as_signal
