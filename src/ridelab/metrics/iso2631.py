@@ -44,7 +44,8 @@ __all__ = ["Weighting", "WEIGHTINGS", "weighting_response", "weighting_factor",
            "weighting_state_space", "weighted_rms_from_psd", "dense_frequency_grid_hz",
            "weighted_rms_exact", "vector_total", "K_PITCH_COMFORT_M_PER_RAD", "COMFORT_BANDS",
            "comfort_reaction", "frequency_weight_series", "evaluate_weighted_series",
-           "CREST_FACTOR_LIMIT", "comfort_summary"]
+           "CREST_FACTOR_LIMIT", "VDV_RATIO_LIMIT", "COMFORT_AGGREGATION",
+           "comfort_summary"]
 
 _Q12 = 1.0 / math.sqrt(2.0)
 
