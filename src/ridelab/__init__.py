@@ -12,9 +12,11 @@ from .params import (HalfCar, Motor, Parameters, Road, SeatDriver, load_paramete
 from .models import NamedStateSpace, driver_seat_half_car, half_car, paper_form
 from .controllers import OutputFeedback, Passive, StateFeedback
 from .analysis import state_covariance, stationary_rms
+from .metrics import comfort_summary, weighting_factor
 
 __all__ = ["__version__", "RidelabError", "ParameterError", "DataError", "ModelStructureError",
            "SolverError", "HalfCar", "SeatDriver", "Road", "Motor", "Parameters",
            "load_parameters", "save_parameters", "paper_parameters", "preset",
            "NamedStateSpace", "driver_seat_half_car", "half_car", "paper_form", "Passive",
-           "StateFeedback", "OutputFeedback", "state_covariance", "stationary_rms"]
+           "StateFeedback", "OutputFeedback", "state_covariance", "stationary_rms",
+           "weighting_factor", "comfort_summary"]

@@ -14,6 +14,47 @@ import numpy as np
 from ..models import signals as S
 from ..models.statespace import NamedStateSpace
 
+#: Relative mismatch above which the modal (eigenvector) evaluation of H is replaced by a
+#: direct solve per frequency.
+_MODAL_RTOL = 1e-9
+
+
+def transfer_matrix(A, B, C, D, s: np.ndarray) -> np.ndarray:
+    """H(s) = C (sI - A)^-1 B + D for many s; shape (len(s), p, m).
+
+    Modal evaluation A = V diag(lam) V^-1 (O(n) per frequency), verified against a direct
+    solve at a few frequencies; a direct batched solve is used when the check fails
+    (defective or ill-conditioned eigenvectors).
+    """
+    n = A.shape[0]
+    if n == 0:
+        return np.broadcast_to(D, (s.size,) + D.shape).astype(complex)
+    lam, V = np.linalg.eig(A)
+    H = None
+    try:
+        CV = C @ V
+        ViB = np.linalg.solve(V, B)
+        H = np.einsum("pi,fi,im->fpm", CV, 1.0 / (s[:, None] - lam[None, :]), ViB) + D
+        probe = np.unique(np.r_[0, s.size // 3, 2 * s.size // 3, s.size - 1])
+        direct = _transfer_direct(A, B, C, D, s[probe])
+        err = np.abs(H[probe] - direct).max()
+        if not err <= _MODAL_RTOL * max(np.abs(direct).max(), 1e-300):
+            H = None
+    except np.linalg.LinAlgError:
+        H = None
+    return _transfer_direct(A, B, C, D, s) if H is None else H
+
+
+def _transfer_direct(A, B, C, D, s: np.ndarray, chunk: int = 2048) -> np.ndarray:
+    n = A.shape[0]
+    out = np.empty((s.size, C.shape[0], B.shape[1]), dtype=complex)
+    eye = np.eye(n)
+    for i in range(0, s.size, chunk):
+        si = s[i:i + chunk]
+        X = np.linalg.solve(si[:, None, None] * eye - A, np.broadcast_to(B, (si.size,) + B.shape))
+        out[i:i + chunk] = C @ X + D
+    return out
+
 
 def frequency_response(system: NamedStateSpace, f_hz, outputs: Sequence[str] | None = None,
                        input_name: str = S.ROAD_NOISE) -> np.ndarray:
@@ -21,34 +62,23 @@ def frequency_response(system: NamedStateSpace, f_hz, outputs: Sequence[str] | N
 
     For ``input_name="road_noise"`` on an exact-delay model the delayed rear input is folded
     in (H_front + H_rear e^{-j w T}), so the result is the response to the road noise w1.
-    Uses an eigendecomposition of A when it is well conditioned, else a solve per frequency.
+    Uses :func:`transfer_matrix` (modal evaluation checked against a direct solve).
     """
     f = np.atleast_1d(np.asarray(f_hz, dtype=float))
     out_idx = list(range(system.n_outputs)) if outputs is None else system.index("output", outputs)
     C = system.C[out_idx]
     s = 2j * np.pi * f
     j = system.index("input", input_name)
-    b = system.B[:, j].astype(complex)
-    d = system.D[out_idx, j].astype(complex)
+    b = system.B[:, j]
+    d = system.D[out_idx, j]
     cols = [(b, d, None)]
     if input_name == S.ROAD_NOISE and S.ROAD_NOISE_REAR in system.input_names:
         jr = system.index("input", S.ROAD_NOISE_REAR)
-        cols.append((system.B[:, jr].astype(complex), system.D[out_idx, jr].astype(complex),
+        cols.append((system.B[:, jr], system.D[out_idx, jr],
                      float(system.meta["rear_delay_s"])))
-    n = system.n_states
     H = np.zeros((f.size, len(out_idx)), dtype=complex)
-    lam, V = np.linalg.eig(system.A)
-    use_eig = np.linalg.cond(V) < 1e8
-    if use_eig:
-        Vi = np.linalg.inv(V)
-        CV = C @ V
     for bb, dd, delay in cols:
-        if use_eig:
-            beta = Vi @ bb
-            resp = (CV[None, :, :] * (beta / (s[:, None] - lam[None, :]))[:, None, :]).sum(-1)
-        else:
-            resp = np.array([C @ np.linalg.solve(si * np.eye(n) - system.A, bb) for si in s])
-        resp = resp + dd[None, :]
+        resp = transfer_matrix(system.A, bb[:, None], C, dd[:, None], s)[:, :, 0]
         if delay is not None:
             resp = resp * np.exp(-s * delay)[:, None]
         H += resp

@@ -29,6 +29,7 @@ from typing import Sequence
 import numpy as np
 import scipy.signal as ss
 
+from ..analysis.frequency import transfer_matrix
 from ..errors import ModelStructureError, ParameterError
 from ..models import signals as S
 from ..models.statespace import NamedStateSpace
@@ -37,9 +38,6 @@ from .basic import _as_signal
 __all__ = ["periodogram_psd", "welch_psd", "frequency_response", "exact_output_psd",
            "check_frequencies"]
 
-#: Relative mismatch above which the modal (eigenvector) evaluation of H is replaced by a
-#: direct solve per frequency.
-_MODAL_RTOL = 1e-9
 
 
 def _check_fs(fs_hz, owner: str) -> float:
@@ -96,50 +94,13 @@ def welch_psd(x, fs_hz: float = 100.0, segment_s: float = 20.0, overlap: float =
                     detrend=detrend, return_onesided=True, scaling="density", axis=axis)
 
 
-def _transfer(A, B, C, D, s: np.ndarray) -> np.ndarray:
-    """H(s) = C (sI - A)^-1 B + D for many s; shape (len(s), p, m).
-
-    Modal evaluation A = V diag(lam) V^-1 (O(n) per frequency), verified against a direct
-    solve at a few frequencies; a direct batched solve is used when the check fails
-    (defective or ill-conditioned eigenvectors).
-    """
-    n = A.shape[0]
-    if n == 0:
-        return np.broadcast_to(D, (s.size,) + D.shape).astype(complex)
-    lam, V = np.linalg.eig(A)
-    H = None
-    try:
-        CV = C @ V
-        ViB = np.linalg.solve(V, B)
-        H = np.einsum("pi,fi,im->fpm", CV, 1.0 / (s[:, None] - lam[None, :]), ViB) + D
-        probe = np.unique(np.r_[0, s.size // 3, 2 * s.size // 3, s.size - 1])
-        direct = _transfer_direct(A, B, C, D, s[probe])
-        err = np.abs(H[probe] - direct).max()
-        if not err <= _MODAL_RTOL * max(np.abs(direct).max(), 1e-300):
-            H = None
-    except np.linalg.LinAlgError:
-        H = None
-    return _transfer_direct(A, B, C, D, s) if H is None else H
-
-
-def _transfer_direct(A, B, C, D, s: np.ndarray, chunk: int = 2048) -> np.ndarray:
-    n = A.shape[0]
-    out = np.empty((s.size, C.shape[0], B.shape[1]), dtype=complex)
-    eye = np.eye(n)
-    for i in range(0, s.size, chunk):
-        si = s[i:i + chunk]
-        X = np.linalg.solve(si[:, None, None] * eye - A, np.broadcast_to(B, (si.size,) + B.shape))
-        out[i:i + chunk] = C @ X + D
-    return out
-
-
 def frequency_response(system: NamedStateSpace, outputs: Sequence[str], inputs: Sequence[str],
                        f_hz) -> np.ndarray:
     """H(j 2 pi f) from the named inputs to the named outputs; shape (len(f), p, m)."""
     f = check_frequencies(f_hz, "frequency_response").ravel()
     io = system.index("output", list(outputs))
     ii = system.index("input", list(inputs))
-    return _transfer(system.A, system.B[:, ii], system.C[io], system.D[np.ix_(io, ii)],
+    return transfer_matrix(system.A, system.B[:, ii], system.C[io], system.D[np.ix_(io, ii)],
                      2j * np.pi * f)
 
 
