@@ -128,13 +128,50 @@ def test_exact_delay_lyapunov_matches_simulation(exact):
     assert abs(pade_var - est[j]) > K_SE * se[j]
 
 
+@pytest.mark.parametrize("noise", ["exact", "zoh"])
+def test_noise_packets_give_the_delayed_stationary_covariance(exact, noise):
+    """Deterministic check of the packet covariance that the engine samples from.
+
+    With packets xi_f[k] (added at step k) and xi_r[k] (added at step k + D) of covariance
+    [[Qff, Qfr], [Qrf, Qrr]] = L L^T, the chain's stationary covariance is
+    P = X(Qff + Qrr) + Phi^D X(Qfr) + (Phi^D X(Qfr))^T with X(Q) = Phi X Phi^T + Q.
+    For "exact" it must equal the continuous delayed_noise_covariance at the delay D h (rel.
+    1e-7 in correlation units). Independent front and rear packets would change the pitch
+    variance by only ~3 %, below what the statistical test resolves, hence this test.
+    """
+    from ridelab.simulation.engine import _check_system, _plan
+    now, rear = _check_system(exact)
+    plan, info = _plan(exact, DT, noise, "stationary", [0], now, rear)
+    Phi, Ln, Lr = plan.PhiT.T, plan.LnowT.T, plan.LrearT.T
+    D, h = info["delay_steps"], info["internal_dt_s"]
+    n = exact.n_states
+    K = np.eye(n * n) - np.kron(Phi, Phi)
+
+    def X(Q):
+        return np.linalg.solve(K, Q.reshape(-1)).reshape(n, n)
+
+    cross = np.linalg.matrix_power(Phi, D) @ X(Ln @ Lr.T)
+    P_chain = X(Ln @ Ln.T + Lr @ Lr.T) + cross + cross.T
+    gf = exact.B[:, exact.index("input", "road_noise")]
+    gr = exact.B[:, exact.index("input", "road_noise_rear")]
+    P = delayed_noise_covariance(exact.A, gf, gr, D * h)
+    s = np.sqrt(np.diag(P))
+    err = np.abs((P_chain - P) / np.outer(s, s)).max()
+    if noise == "exact":
+        assert err < 1e-7
+    else:   # zoh holds the noise: a real but small difference at h = dt/12
+        assert 1e-5 < err < 0.05
+
+
 def test_delay_rounding_for_the_paper_vehicle(exact):
     """Delta t = 2.814 m / 20 m/s = 0.1407 s = 14.07 samples at 100 Hz: M = 12, D = 169."""
     M, D = _delay_steps(exact.meta["rear_delay_s"], DT)
     assert (M, D) == (12, 169)
+    T = exact.meta["rear_delay_s"]
+    assert T == pytest.approx(0.1407, abs=1e-12)
     for m in range(1, M):   # minimal: no smaller M meets the 1e-3 tolerance
-        d = round(0.1407 / (DT / m))
-        assert abs(d * DT / m - 0.1407) > 1e-3 * 0.1407
+        d = round(T / (DT / m))
+        assert abs(d * DT / m - T) > 1e-3 * T
 
 
 def test_zoh_noise_slow_signal_matches_and_fast_signal_is_biased(pade):
@@ -220,6 +257,21 @@ def test_exact_delay_batch_size_does_not_matter(exact):
     b = simulate(exact, seeds=[1, 2, 3], batch_size=2, **kw)
     scale = a.series.std()
     assert np.max(np.abs(a.series - b.series)) / scale < 1e-10
+
+
+@pytest.mark.parametrize("which", ["pade", "exact"])
+def test_block_length_does_not_matter(pade, exact, monkeypatch, which):
+    """Tiny working buffers force one output step per block (12 internal steps, fewer than the
+    169-step rear delay line): the runs are unchanged."""
+    import ridelab.simulation.engine as engine
+    system = pade if which == "pade" else exact
+    kw = dict(duration_s=1.5, seeds=[4, 5], signals=["pitch_acc_rad_s2", "sws_rear_m"],
+              burn_in_s=0.5)
+    a = simulate(system, **kw)
+    monkeypatch.setattr(engine, "_BLOCK_ELEMENTS", 1)
+    b = simulate(system, **kw)
+    scale = a.series.std(axis=(0, 1))
+    assert np.max(np.abs(a.series - b.series) / scale) < 1e-10
 
 
 def test_stats_equal_series_statistics(pade):
