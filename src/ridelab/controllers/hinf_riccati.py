@@ -57,6 +57,8 @@ from ..errors import ModelStructureError, SolverError
 RICCATI_RTOL = 1e-7
 #: Eigenvalues with |Re| < HYPERBOLIC_RTOL * |lambda| count as on the imaginary axis.
 HYPERBOLIC_RTOL = 1e-10
+#: X counts as PSD if lambda_min(X) >= -X_PSD_RTOL * lambda_max(X).
+X_PSD_RTOL = 1e-6
 #: Relative singular-value threshold of the PBH and rank tests.
 RANK_RTOL = 1e-9
 
@@ -233,7 +235,18 @@ class _Game:
         """Stabilising X of (R1) by the ordered real Schur form, or None with a reason."""
         H = self.hamiltonian(gamma)
         n = self.n
-        T, U, sdim = sla.schur(H, output="real", sort="lhp", check_finite=False)
+        ev = np.sort(sla.eigvals(H, check_finite=False).real)
+        if not (ev[n - 1] < 0 < ev[n]):
+            return None, "imaginary_axis"
+        # split between the n-th and (n+1)-th real parts (not at 0): a rounding-perturbed
+        # eigenvalue cluster near 0 must not flip the count; the residual, definiteness and
+        # stabilisation checks certify the result
+        cut = 0.5 * (ev[n - 1] + ev[n])
+        try:
+            T, U, sdim = sla.schur(H, output="real", sort=lambda re, im: re < cut,
+                                   check_finite=False)
+        except (np.linalg.LinAlgError, ValueError):
+            return None, "schur_failed"
         if sdim != n:
             return None, "imaginary_axis"
         U11, U21 = U[:n, :n], U[n:, :n]
@@ -242,7 +255,9 @@ class _Game:
         X = np.linalg.solve(U11.T, U21.T).T
         X = 0.5 * (X + X.T)
         xe = np.linalg.eigvalsh(X)
-        if xe[0] < -1e-9 * max(abs(xe[-1]), 1e-300):
+        # X is singular PSD here (directions that no cost sees), so its zero eigenvalues carry
+        # rounding ~1e-12 |X|; an indefinite X (the other failure) has |lambda_min| ~ |X|
+        if xe[0] < -X_PSD_RTOL * max(abs(xe[-1]), 1e-300):
             return None, "x_not_psd"
         return X, "ok"
 

@@ -1,0 +1,244 @@
+"""L2-gain (H-infinity) state feedback of the seed paper (Section 3.2, eqs 42-56).
+
+Plant dx/dt = A x + B2 u + B1 w (w = ``road_noise``, unit intensity), u = (force_front_n,
+force_rear_n), performance output z = W (C1 x + D12 u) on the 9 outputs of eq (55)
+(:data:`~ridelab.models.signals.L2_PERFORMANCE_OUTPUTS`; the paper's "theta" is the pitch
+acceleration) with W = diag(weights) built from rho in one of two readings of eq (55):
+
+* ``weighting="quadratic"``: W = diag(sqrt(rho)) (rho weights the *squared* outputs).
+  With the paper's rho and preset this gives gamma_min = 13.2583, 3.1 % below the paper's
+  13.686 (Section 3.2): **this reading reproduces the paper**.
+* ``weighting="literal"``: W = diag(rho) (eq 55 as printed, rho_i * y_i): gamma_min =
+  645.67, 47x the paper's value.
+
+gamma_min is the infimum of gamma in LMI (54) (which bounds the L2 gain by gamma itself),
+computed either by the game-Riccati gamma-iteration (``method="riccati"``, default, ~ms) or by
+the LMI with CVXPY/Clarabel (``method="lmi"``, ~1 s); the two agree to ~1e-6 relative.
+
+The returned gain is **the central Riccati controller at gamma = (1 + margin) gamma_min for
+both methods** (for ``"lmi"``, gamma_min comes from the LMI and the gain from the Riccati
+equation at the backed-off gamma; the LMI's own gain at its optimum is degenerate, entries
+~1e8, and is kept only as a verified certificate in ``info``).
+
+Default ``margin = 0.01``: the infimum is not a usable design point. Near gamma_min the game
+Riccati equation loses conditioning (a Hamiltonian eigenvalue pair approaches the imaginary
+axis at ~65 rad/s, the L2 bound becomes tight at one frequency), so a 1 % back-off costs 1 %
+of the bound and buys a Riccati solution whose residual, definiteness and closed-loop norm
+are all comfortably certifiable; at margin 0.01 the central gain's closed-loop poles are
+those of the open loop's uncontrollable modes plus well-damped poles below the Nyquist rate.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..errors import ModelStructureError, ParameterError, SolverError
+from ..models import signals as S
+from ..models.statespace import NamedStateSpace
+from .base import StateFeedback
+from .hinf_lmi import hinf_state_feedback_lmi
+from .hinf_riccati import (check_state_feedback_structure, hinf_gamma_riccati,
+                           regularise_d12)
+from .verify import verify_state_feedback
+
+#: The paper's weighting coefficients rho_1..rho_9 (Section 3.2, after eq 58).
+PAPER_RHO: tuple[float, ...] = (1.0, 1037.0, 255.0, 1723.0, 7316.0, 40312.0, 2345.0, 8914.0,
+                                44872.0)
+#: The paper's gamma_min for PAPER_RHO (Section 3.2).
+PAPER_GAMMA_MIN = 13.686
+WEIGHTINGS = ("quadratic", "literal")
+METHODS = ("riccati", "lmi")
+
+
+class RidelabWarning(UserWarning):
+    """Base class of ridelab's warnings (candidate for ridelab.errors)."""
+
+
+class FastPoleWarning(RidelabWarning):
+    """A closed-loop pole moved by the controller is faster than the sampling can represent."""
+
+
+def _hidden_mode_message(plant: NamedStateSpace, err: Exception) -> str:
+    return (
+        f"the L2 design cannot run on the paper's 24-state form: {err} In that layout x8, x9 "
+        f"and x10 are all states although eqs (10)-(12) fix x10 = ((b+c) x8 + (a-c) x9)/(a+b); "
+        f"the violation e obeys e'' = 0 for every u and w, a double zero eigenvalue (Jordan "
+        f"block) that is uncontrollable from u and from w and unobservable. No feedback can "
+        f"move it, so the closed loop is never Hurwitz and the strict LMI (54) is infeasible "
+        f"for every gamma. Design on the minimal model (driver_seat_half_car(params)) and map "
+        f"the gain with gain_in_paper_layout(controller, params).")
+
+
+@dataclass(frozen=True)
+class L2GainDesign:
+    """Designer of the L2-gain state feedback (see the module docstring).
+
+    Parameters: ``weights`` rho (one per performance output, finite > 0), ``weighting``
+    ("quadratic" | "literal"), ``performance_outputs`` (names of plant outputs), ``method``
+    ("riccati" | "lmi"), ``margin`` (relative back-off from gamma_min, > 0), ``sample_time_s``
+    [s] (the loop's sampling period for the pole check), ``input_penalty`` (0: D12 must have
+    full column rank; > 0: z is augmented by input_penalty * u), ``lmi_fallback`` (None or
+    "SCS"), ``rtol`` (relative accuracy of gamma_min).
+    """
+
+    weights: Sequence[float] = PAPER_RHO
+    weighting: str = "quadratic"
+    performance_outputs: Sequence[str] = S.L2_PERFORMANCE_OUTPUTS
+    method: str = "riccati"
+    margin: float = 0.01
+    sample_time_s: float = 0.01
+    input_penalty: float = 0.0
+    lmi_fallback: str | None = None
+    rtol: float = 1e-7
+
+    def __post_init__(self):
+        owner = "L2GainDesign"
+        object.__setattr__(self, "performance_outputs", tuple(self.performance_outputs))
+        try:
+            w = np.asarray(self.weights, dtype=float)
+        except (TypeError, ValueError):
+            raise ParameterError(owner, "weights", "a sequence of numbers", self.weights) from None
+        if w.ndim != 1 or w.size != len(self.performance_outputs) or not np.all(np.isfinite(w)) \
+                or not np.all(w > 0):
+            raise ParameterError(owner, "weights", f"{len(self.performance_outputs)} finite "
+                                 f"numbers > 0 (one per performance output)", self.weights)
+        object.__setattr__(self, "weights", tuple(float(x) for x in w))
+        if self.weighting not in WEIGHTINGS:
+            raise ParameterError(owner, "weighting", f"one of {WEIGHTINGS}", self.weighting)
+        if self.method not in METHODS:
+            raise ParameterError(owner, "method", f"one of {METHODS}", self.method)
+        for name in ("margin", "sample_time_s", "rtol"):
+            v = getattr(self, name)
+            if not isinstance(v, (int, float)) or not np.isfinite(v) or not v > 0:
+                raise ParameterError(owner, name, "a finite number > 0", v)
+        if not isinstance(self.input_penalty, (int, float)) or not self.input_penalty >= 0:
+            raise ParameterError(owner, "input_penalty", "a finite number >= 0",
+                                 self.input_penalty)
+        if self.lmi_fallback not in (None, "SCS"):
+            raise ParameterError(owner, "lmi_fallback", "None or 'SCS'", self.lmi_fallback)
+
+    # -- data -------------------------------------------------------------------------------
+    @property
+    def output_weights(self) -> np.ndarray:
+        """Diagonal of W: sqrt(rho) (quadratic) or rho (literal)."""
+        rho = np.asarray(self.weights)
+        return np.sqrt(rho) if self.weighting == "quadratic" else rho
+
+    def problem(self, plant: NamedStateSpace):
+        """(A, B1, B2, C1, D12) of the weighted problem on ``plant`` (eq 55 rows)."""
+        if S.ROAD_NOISE_REAR in plant.input_names:
+            raise ModelStructureError(
+                "the L2 design needs the Pade rear-delay model (rear_delay='pade'): with the "
+                "exact delay the rear road is w delayed, not a separate disturbance")
+        cu = plant.index("input", S.CONTROL_INPUTS)
+        iw = plant.index("input", [S.ROAD_NOISE])
+        io = plant.index("output", self.performance_outputs)
+        if np.abs(plant.D[np.ix_(io, iw)]).max(initial=0.0) > 0:
+            raise ModelStructureError("a performance output has direct road-noise feedthrough")
+        Wd = self.output_weights[:, None]
+        C1, D12 = Wd * plant.C[io], Wd * plant.D[np.ix_(io, cu)]
+        if self.input_penalty > 0:
+            C1, D12 = regularise_d12(C1, D12, self.input_penalty)
+        return plant.A, plant.B[:, iw], plant.B[:, cu], C1, D12
+
+    # -- design -----------------------------------------------------------------------------
+    def design(self, plant: NamedStateSpace) -> StateFeedback:
+        """The central controller at (1 + margin) gamma_min, verified; see the module doc."""
+        t0 = time.perf_counter()
+        A, B1, B2, C1, D12 = self.problem(plant)
+        try:
+            structure = check_state_feedback_structure(A, B1, B2, C1, D12)
+        except ModelStructureError as err:
+            if plant.meta.get("coordinates") == "paper_form":
+                raise ModelStructureError(_hidden_mode_message(plant, err)) from err
+            raise
+        info: dict[str, Any] = {"method": self.method, "weighting": self.weighting,
+                                "weights": self.weights, "output_weights": tuple(
+                                    self.output_weights), "margin": self.margin,
+                                "performance_outputs": self.performance_outputs,
+                                "d12_singular_values": tuple(structure["d12_singular_values"])}
+        ric = hinf_gamma_riccati(A, B1, B2, C1, D12, rtol=self.rtol, margin=self.margin,
+                                 check_structure=False)
+        if self.method == "lmi":
+            lmi = hinf_state_feedback_lmi(A, B1, B2, C1, D12, fallback=self.lmi_fallback,
+                                          check_structure=False)
+            cert = verify_state_feedback(A, B1, B2, C1, D12, lmi.K, lmi.gamma, Z=lmi.Z,
+                                         W=lmi.W)
+            gamma_min = lmi.gamma
+            info.update(solver=lmi.solver, status=lmi.status, lmi_solve_time_s=lmi.solve_time_s,
+                        lmi_fallback_used=lmi.info["fallback_used"], lmi_certificate=cert,
+                        gamma_min_riccati=ric.gamma_min, lmi_gain_max_abs=float(
+                            np.abs(lmi.K).max()))
+            gamma = (1.0 + self.margin) * gamma_min
+            if abs(gamma_min / ric.gamma_min - 1) > 1e-3:
+                raise SolverError(f"the LMI gamma_min {gamma_min:.8g} and the Riccati gamma_min "
+                                  f"{ric.gamma_min:.8g} disagree", status="lmi_riccati_mismatch")
+            from .hinf_riccati import hinf_central_gain
+            K, kinfo = hinf_central_gain(A, B1, B2, C1, D12, gamma)
+            info["riccati_residual_rel"] = kinfo["riccati_residual_rel"]
+        else:
+            gamma_min, gamma, K = ric.gamma_min, ric.gamma, ric.K
+            info.update(solver="hamiltonian_schur", status="optimal",
+                        riccati_residual_rel=ric.info["riccati_residual_rel"],
+                        gamma_iteration=ric.info["method"])
+        info.update(gamma_min=gamma_min, gamma_lower=ric.gamma_lower, gamma=gamma)
+        info["verification"] = verify_state_feedback(A, B1, B2, C1, D12, K, gamma)
+        info.update(self._pole_check(A, B2, K, plant))
+        info["solve_time_s"] = time.perf_counter() - t0
+        return StateFeedback(K, plant.state_names, S.CONTROL_INPUTS, name="l2_gain", info=info)
+
+    def _pole_check(self, A, B2, K, plant) -> dict[str, Any]:
+        """Closed-loop poles vs the Nyquist rate pi/dt, and the sampled-data loop.
+
+        Only poles the controller moved (by > 1 % of |lambda| from every open-loop pole) are
+        flagged: the open loop already has stable real poles above pi/dt (-1346.5 and
+        -378.7 rad/s, barely touched by the L2 gain), which exact discretisation handles; the
+        sampled-data loop x+ = (Phi + Gamma K) x (zero-order hold at ``sample_time_s``) must
+        have spectral radius < 1 for a 100 Hz digital implementation.
+        """
+        dt = self.sample_time_s
+        nyq = np.pi / dt
+        cl = np.linalg.eigvals(A + B2 @ K)
+        ol = np.linalg.eigvals(A)
+        moved = np.array([min(np.abs(ol - p)) > 1e-2 * max(abs(p), 1.0) for p in cl])
+        fast = cl[(np.abs(cl) > nyq) & moved]
+        n, m = A.shape[0], B2.shape[1]
+        M = np.zeros((n + m, n + m))
+        M[:n, :n], M[:n, n:] = A * dt, B2 * dt
+        E = sla.expm(M)
+        Phi, Gam = E[:n, :n], E[:n, n:]
+        rho_d = float(np.abs(np.linalg.eigvals(Phi + Gam @ K)).max())
+        out = {"closed_loop_poles": tuple(complex(p) for p in cl), "nyquist_rad_s": nyq,
+               "fast_poles": tuple(complex(p) for p in fast),
+               "sampled_loop_spectral_radius": rho_d}
+        if fast.size or rho_d >= 1.0:
+            warnings.warn(
+                f"L2 design: closed-loop poles moved by the controller exceed the Nyquist rate "
+                f"pi/dt = {nyq:.4g} rad/s of dt = {dt} s: {[complex(np.round(p, 2)) for p in fast]}"
+                f"; the sampled-data loop u = K x held over dt has spectral radius {rho_d:.4g}"
+                + (" (>= 1: unstable when implemented at this rate)" if rho_d >= 1 else ""),
+                FastPoleWarning, stacklevel=3)
+        return out
+
+
+def gain_in_paper_layout(controller: StateFeedback, params) -> np.ndarray:
+    """The controller's gain on the paper's 24-state layout X_P (2 x 24), K_P = K L (see
+    :func:`ridelab.models.gain_to_paper_layout`); the controller must be designed on the
+    minimal Padé model ``driver_seat_half_car(params, rear_delay="pade")``."""
+    from ..models import driver_seat_half_car, gain_to_paper_layout
+
+    ref = driver_seat_half_car(params, rear_delay="pade")
+    if tuple(controller.state_names) != tuple(ref.state_names):
+        raise ModelStructureError("gain_in_paper_layout needs a gain on the minimal Pade "
+                                  f"model's states {list(ref.state_names)}")
+    return gain_to_paper_layout(controller.K, params)
+
+
+__all__ = ["L2GainDesign", "PAPER_RHO", "PAPER_GAMMA_MIN", "FastPoleWarning", "RidelabWarning",
+           "gain_in_paper_layout", "WEIGHTINGS", "METHODS"]

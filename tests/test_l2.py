@@ -1,0 +1,251 @@
+"""L2-gain (H-inf) state feedback: LMI == Riccati, the paper's gamma, verification, errors."""
+
+from __future__ import annotations
+
+import warnings
+
+import control
+import numpy as np
+import pytest
+from scipy.optimize import minimize_scalar
+
+from ridelab import ModelStructureError, ParameterError, SolverError
+from ridelab.controllers.hinf_lmi import hinf_state_feedback_lmi
+from ridelab.controllers.hinf_riccati import (check_state_feedback_structure,
+                                              hinf_central_gain, hinf_gamma_riccati)
+from ridelab.controllers.l2 import (PAPER_GAMMA_MIN, PAPER_RHO, FastPoleWarning, L2GainDesign,
+                                    gain_in_paper_layout)
+from ridelab.controllers.verify import hinf_norm, verify_state_feedback
+from ridelab.models import driver_seat_half_car, paper_form
+from ridelab.params import paper_parameters
+
+#: LMI vs Riccati gamma_min: both are the same infimum; the LMI's interior-point tolerance
+#: (1e-9 gap) and the Riccati bracket (1e-7) leave ~1e-6; the brief asks 1e-4.
+GAMMA_RTOL = 1e-4
+
+
+@pytest.fixture(scope="module")
+def params():
+    return paper_parameters()
+
+
+@pytest.fixture(scope="module")
+def plant(params):
+    return driver_seat_half_car(params, rear_delay="pade")
+
+
+@pytest.fixture(scope="module")
+def problems(plant):
+    return {w: L2GainDesign(weighting=w).problem(plant) for w in ("quadratic", "literal")}
+
+
+@pytest.fixture(scope="module")
+def lmi_results(problems):
+    return {w: hinf_state_feedback_lmi(*data) for w, data in problems.items()}
+
+
+@pytest.fixture(scope="module")
+def designs(plant):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", FastPoleWarning)
+        return {(w, m): L2GainDesign(weighting=w, method=m).design(plant)
+                for w in ("quadratic", "literal") for m in ("riccati", "lmi")}
+
+
+@pytest.mark.parametrize("weighting", ["quadratic", "literal"])
+def test_lmi_equals_riccati_on_paper_rho(problems, lmi_results, weighting):
+    ric = hinf_gamma_riccati(*problems[weighting])
+    lmi = lmi_results[weighting]
+    assert lmi.status == "optimal" and lmi.solver == "CLARABEL"
+    assert not lmi.info["fallback_used"]
+    assert ric.gamma_lower < ric.gamma_min <= ric.gamma_lower * (1 + 1e-6)
+    assert lmi.gamma == pytest.approx(ric.gamma_min, rel=GAMMA_RTOL)
+    # the LMI cannot go below the infimum (beyond its own tolerance)
+    assert lmi.gamma >= ric.gamma_lower * (1 - 1e-6)
+
+
+def test_quadratic_reading_reproduces_paper_gamma(problems):
+    """Seed paper, Section 3.2: gamma_min = 13.686 for the printed rho; 5 % tolerance for the
+    partly garbled model data. The literal reading is ~50x larger (paper-notes)."""
+    quad = hinf_gamma_riccati(*problems["quadratic"]).gamma_min
+    lit = hinf_gamma_riccati(*problems["literal"]).gamma_min
+    assert quad == pytest.approx(PAPER_GAMMA_MIN, rel=0.05)
+    assert 30 < lit / PAPER_GAMMA_MIN < 70
+
+
+def test_lmi_certificate_verifies(problems, lmi_results):
+    for w, res in lmi_results.items():
+        out = verify_state_feedback(*problems[w], res.K, res.gamma, Z=res.Z, W=res.W)
+        assert out["max_real_pole"] < 0 and out["z_min_eig_rel"] > 0
+        assert out["hinf_norm"] <= res.gamma * (1 + 1e-6)
+
+
+def test_every_design_verifies(designs):
+    for (w, m), ctrl in designs.items():
+        info = ctrl.info
+        assert info["method"] == m and info["weighting"] == w
+        assert info["gamma"] == pytest.approx(1.01 * info["gamma_min"], rel=1e-12)
+        v = info["verification"]
+        assert v["max_real_pole"] < 0
+        assert v["hinf_norm"] <= info["gamma"] * (1 + 1e-6)
+        # the bound is nearly tight: the central controller is not far from gamma_min
+        assert v["hinf_norm"] >= info["gamma_min"] * (1 - 1e-6)
+        assert info["sampled_loop_spectral_radius"] < 1
+        assert info["fast_poles"] == ()
+    a, b = designs[("quadratic", "riccati")], designs[("quadratic", "lmi")]
+    assert a.info["gamma_min"] == pytest.approx(b.info["gamma_min"], rel=GAMMA_RTOL)
+
+
+def _sweep_norm(Acl, B, C):
+    """H-inf norm by python-control's frequency response on a dense grid, refined by a
+    bounded scalar optimisation around the best grid point (independent of hinf_norm)."""
+    sys = control.ss(Acl, B, C, 0)
+    w = np.geomspace(1e-2, 1e4, 6000)
+    sv = np.asarray(control.singular_values_response(sys, w).magnitude).reshape(-1)
+    k = int(np.argmax(sv))
+    f = lambda om: -float(np.asarray(
+        control.singular_values_response(sys, [om]).magnitude).reshape(-1)[0])
+    res = minimize_scalar(f, bounds=(w[max(k - 1, 0)], w[min(k + 1, w.size - 1)]),
+                          method="bounded", options={"xatol": 1e-10})
+    return max(sv[k], -res.fun)
+
+
+def test_closed_loop_norm_matches_python_control(problems, designs):
+    A, B1, B2, C1, D12 = problems["quadratic"]
+    K = designs[("quadratic", "riccati")].K
+    ours = hinf_norm(A + B2 @ K, B1, C1 + D12 @ K)
+    ref = _sweep_norm(A + B2 @ K, B1, C1 + D12 @ K)
+    assert ref <= ours["norm"] * (1 + 1e-7)
+    assert ours["lower"] == pytest.approx(ref, rel=1e-6)
+
+
+def test_hinf_norm_simple_system():
+    # G(s) = 1/(s^2 + 2 zeta s + 1): peak 1/(2 zeta sqrt(1 - zeta^2)) (textbook)
+    zeta = 0.05
+    A = np.array([[0, 1], [-1, -2 * zeta]])
+    out = hinf_norm(A, np.array([[0], [1]]), np.array([[1, 0]]))
+    assert out["norm"] == pytest.approx(1 / (2 * zeta * np.sqrt(1 - zeta ** 2)), rel=1e-7)
+    assert out["peak_rad_s"] == pytest.approx(np.sqrt(1 - 2 * zeta ** 2), rel=1e-5)
+
+
+@pytest.fixture(scope="module")
+def random_weightings():
+    rng = np.random.default_rng(20210)
+    return [10 ** rng.uniform(0, 5, size=9) for _ in range(3)]
+
+
+def _lmi_vs_riccati(plant, rho, weighting):
+    design = L2GainDesign(weights=rho, weighting=weighting)
+    data = design.problem(plant)
+    ric = hinf_gamma_riccati(*data, margin=0.01)
+    lmi = hinf_state_feedback_lmi(*data, check_structure=False)
+    assert lmi.gamma == pytest.approx(ric.gamma_min, rel=GAMMA_RTOL)
+    verify_state_feedback(*data, ric.K, ric.gamma)
+
+
+def test_random_weightings_lmi_equals_riccati(plant, random_weightings):
+    """Log-uniform rho over 5 decades (draws 0 and 2 of seed 20210; draw 1 is the known
+    failure below); ~1 s per LMI solve."""
+    _lmi_vs_riccati(plant, random_weightings[0], "quadratic")
+    _lmi_vs_riccati(plant, random_weightings[2], "quadratic")
+
+
+@pytest.mark.xfail(strict=True, raises=SolverError, reason=(
+    "known defect: for this weighting (draw 1 of seed 20210, literal reading) gamma_min is set "
+    "by X growing, not by the imaginary-axis crossing, and a cluster of Hamiltonian "
+    "eigenvalues near 0 (|lambda| ~ 1e-2, real parts at rounding level) makes the "
+    "hyperbolicity count unreliable: the Riccati route returns a gamma_min whose 1 % "
+    "back-off fails. strict: the test starts failing once this is fixed."))
+def test_random_weighting_known_failure(plant, random_weightings):
+    _lmi_vs_riccati(plant, random_weightings[1], "literal")
+
+
+def test_riccati_random_weightings_verify(plant):
+    """Many weightings (Riccati only, fast): each central gain passes the independent check."""
+    rng = np.random.default_rng(7)
+    for _ in range(15):
+        rho = 10 ** rng.uniform(0, 5, size=9)
+        data = L2GainDesign(weights=rho).problem(plant)
+        ric = hinf_gamma_riccati(*data, margin=0.01)
+        v = verify_state_feedback(*data, ric.K, ric.gamma)
+        assert v["hinf_norm"] <= ric.gamma * (1 + 1e-6)
+        # below gamma_lower no central controller exists
+        with pytest.raises(SolverError):
+            hinf_central_gain(*data, ric.gamma_lower * (1 - 1e-4))
+
+
+def test_paper_form_raises_hidden_mode_error(params):
+    with pytest.raises(ModelStructureError, match="double zero eigenvalue"):
+        L2GainDesign().design(paper_form(params))
+
+
+def test_unstabilisable_plant_raises():
+    # mode at +1 not reachable from u
+    A = np.array([[1.0, 0.0], [0.0, -1.0]])
+    B1, B2 = np.array([[1.0], [1.0]]), np.array([[0.0], [1.0]])
+    C1, D12 = np.array([[1.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]])
+    with pytest.raises(ModelStructureError, match="not stabilisable"):
+        check_state_feedback_structure(A, B1, B2, C1, D12)
+    with pytest.raises(ModelStructureError):
+        hinf_gamma_riccati(A, B1, B2, C1, D12)
+    with pytest.raises(ModelStructureError):
+        hinf_state_feedback_lmi(A, B1, B2, C1, D12)
+
+
+def test_rank_deficient_d12_raises_and_regularises():
+    A = np.array([[0.0, 1.0], [-1.0, -0.2]])
+    B1, B2 = np.array([[0.0], [1.0]]), np.array([[0.0], [1.0]])
+    C1, D12 = np.array([[1.0, 0.0]]), np.array([[0.0]])
+    with pytest.raises(ModelStructureError, match="full column rank"):
+        hinf_gamma_riccati(A, B1, B2, C1, D12)
+    from ridelab.controllers.hinf_riccati import regularise_d12
+    C1r, D12r = regularise_d12(C1, D12, 0.1)
+    ric = hinf_gamma_riccati(A, B1, B2, C1r, D12r, margin=0.01)
+    lmi = hinf_state_feedback_lmi(A, B1, B2, C1r, D12r)
+    assert lmi.gamma == pytest.approx(ric.gamma_min, rel=GAMMA_RTOL)
+
+
+def test_infeasible_gamma_raises_solver_error(problems):
+    data = problems["quadratic"]
+    with pytest.raises(SolverError) as exc:
+        hinf_central_gain(*data, 0.5 * PAPER_GAMMA_MIN)
+    assert exc.value.status == "imaginary_axis"
+
+
+def test_verification_rejects_a_false_bound(problems, designs):
+    ctrl = designs[("quadratic", "riccati")]
+    with pytest.raises(SolverError, match="exceeds gamma"):
+        verify_state_feedback(*problems["quadratic"], ctrl.K, 0.9 * ctrl.info["gamma_min"])
+    with pytest.raises(SolverError, match="not Hurwitz"):
+        verify_state_feedback(*problems["quadratic"], -ctrl.K * 50, ctrl.info["gamma"])
+
+
+def test_fast_pole_warning_for_short_sampling_period(plant):
+    # at dt = 0.1 s the Nyquist rate is 31 rad/s: the moved poles exceed it
+    with pytest.warns(FastPoleWarning, match="Nyquist"):
+        ctrl = L2GainDesign(sample_time_s=0.1).design(plant)
+    assert ctrl.info["fast_poles"]
+
+
+def test_paper_layout_gain(params, designs):
+    ctrl = designs[("quadratic", "riccati")]
+    KP = gain_in_paper_layout(ctrl, params)
+    from ridelab.models import minimal_to_paper
+    assert KP.shape == (2, 24)
+    np.testing.assert_allclose(KP @ minimal_to_paper(params), ctrl.K, rtol=1e-12,
+                               atol=1e-9 * np.abs(ctrl.K).max())
+
+
+@pytest.mark.parametrize("kwargs, field", [
+    ({"weights": [1.0] * 8}, "weights"), ({"weights": [1.0] * 8 + [-1.0]}, "weights"),
+    ({"weighting": "squared"}, "weighting"), ({"method": "newton"}, "method"),
+    ({"margin": 0.0}, "margin"), ({"sample_time_s": float("nan")}, "sample_time_s"),
+])
+def test_bad_parameters(kwargs, field):
+    with pytest.raises(ParameterError, match=f"'{field}'"):
+        L2GainDesign(**kwargs)
+
+
+def test_exact_delay_plant_refused(params):
+    with pytest.raises(ModelStructureError, match="pade"):
+        L2GainDesign().design(driver_seat_half_car(params, rear_delay="exact"))
