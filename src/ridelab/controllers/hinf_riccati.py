@@ -5,7 +5,7 @@ the infimum gamma_min of gamma with ||T_zw||_inf < gamma and the central control
 given gamma > gamma_min.
 
 General D12 (full column rank) is normalised in the standard way (Zhou, Doyle & Glover,
-*Robust and Optimal Control*, sec. 14.7 and 16.x): with R = D12'D12, the substitution
+*Robust and Optimal Control*, 1996, the full-information / state-feedback H-inf problem): with R = D12'D12, the substitution
 u = -R^-1 D12'C1 x + v removes the cross term, leaving
 
     Ab = A - B2 R^-1 D12'C1,   Q = C1'(I - D12 R^-1 D12')C1  (>= 0),

@@ -20,12 +20,14 @@ both methods** (for ``"lmi"``, gamma_min comes from the LMI and the gain from th
 equation at the backed-off gamma; the LMI's own gain at its optimum is degenerate, entries
 ~1e8, and is kept only as a verified certificate in ``info``).
 
-Default ``margin = 0.01``: the infimum is not a usable design point. Near gamma_min the game
-Riccati equation loses conditioning (a Hamiltonian eigenvalue pair approaches the imaginary
-axis at ~65 rad/s, the L2 bound becomes tight at one frequency), so a 1 % back-off costs 1 %
-of the bound and buys a Riccati solution whose residual, definiteness and closed-loop norm
-are all comfortably certifiable; at margin 0.01 the central gain's closed-loop poles are
-those of the open loop's uncontrollable modes plus well-damped poles below the Nyquist rate.
+Default ``margin = 0.01``: the infimum itself is not a design point (there the Hamiltonian
+has an eigenvalue pair on the imaginary axis at ~65 rad/s, the Riccati solution is on the
+edge of existence and the LMI's gain degenerates, entries ~1e8). Measured on the paper's
+rho: the central gain hardly depends on the margin (max |K| = 3.801e4 at margin 1e-4,
+3.810e4 at 1e-2, 3.811e4 at 0.1), so 1 % costs 1 % of the bound and leaves a clear gap
+between gamma and the verified closed-loop norm (13.3881 vs gamma 13.3908) for the
+independent check; no closed-loop pole moved by the gain exceeds pi/dt at dt = 0.01 s and
+the zero-order-hold loop at 100 Hz has spectral radius 0.9937.
 """
 
 from __future__ import annotations
