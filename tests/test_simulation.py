@@ -2,7 +2,9 @@
 
 Statistical tests use the factor 4.5 on a standard error (two-sided false-alarm probability
 about 7e-6 per comparison for a Gaussian estimate), with the standard error either derived from
-the model (Padé road) or estimated across >= 30 independent seeds (exact delay).
+the model (Padé road) or estimated across >= 30 independent seeds (exact delay; with 31
+degrees of freedom the false-alarm probability is about 1e-4 per comparison). The seeds are
+fixed, so every outcome is deterministic on a given machine.
 """
 
 from __future__ import annotations
@@ -386,6 +388,7 @@ def test_from_csv_rejects_foreign_file(tmp_path):
     (dict(seeds=[1, 1]), "seeds"),
     (dict(seeds=[0.5]), "seeds"),
     (dict(seeds=True), "seeds"),
+    (dict(seeds=2 ** 64), "seeds"),
     (dict(batch_size=0), "batch_size"),
     (dict(burn_in_s=-1.0), "burn_in_s"),
     (dict(progress="yes"), "progress"),

@@ -92,7 +92,7 @@ def _choice(field: str, value: Any, allowed: Sequence[str]) -> str:
 
 
 def _seeds(seeds: Any) -> np.ndarray:
-    expected = "a non-negative integer or a non-empty sequence of distinct non-negative integers"
+    expected = ("an integer in [0, 2**63) or a non-empty sequence of distinct such integers")
     if isinstance(seeds, (bool, np.bool_)):
         raise ParameterError(_OWNER, "seeds", expected, seeds)
     if isinstance(seeds, Integral):
@@ -106,7 +106,8 @@ def _seeds(seeds: Any) -> np.ndarray:
             raise ParameterError(_OWNER, "seeds", expected, seeds)
     out = []
     for s in items:
-        if isinstance(s, (bool, np.bool_)) or not isinstance(s, Integral) or int(s) < 0:
+        if (isinstance(s, (bool, np.bool_)) or not isinstance(s, Integral)
+                or not 0 <= int(s) < 2 ** 63):
             raise ParameterError(_OWNER, "seeds", expected, seeds)
         out.append(int(s))
     if len(set(out)) != len(out):
