@@ -1,0 +1,230 @@
+"""Plotting: every figure of the report is one function that draws on a matplotlib Axes.
+
+Each function takes ``ax`` (a :class:`matplotlib.axes.Axes`) first, draws, and returns the
+same ``ax``, so a user draws the report's figures in a notebook::
+
+    fig, ax = plt.subplots()
+    plot_psd(ax, f_hz, {"passive": G_p, "L2": G_l2}, "head_acc_m_s2")
+
+Data come in as plain arrays (SI units, as in ridelab's signal names); the functions compute
+nothing but unit conversions for display (m -> mm where a signal is a displacement). Nothing
+here chooses a backend; the report uses Agg.
+"""
+
+from __future__ import annotations
+
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from .errors import DataError, ParameterError
+from .models.signals import SIGNAL_DESCRIPTIONS, unit_of
+
+__all__ = ["plot_time_histories", "plot_psd", "plot_frequency_response",
+           "plot_forgetting_factor", "plot_bias_bars", "plot_convergence",
+           "plot_window_comparison", "plot_bar_comparison", "display_scale"]
+
+
+def _check_ax(ax, owner: str):
+    if not hasattr(ax, "plot") or not hasattr(ax, "set_xlabel"):
+        raise ParameterError(owner, "ax", "a matplotlib Axes", type(ax).__name__)
+    return ax
+
+
+def display_scale(signal: str) -> tuple[float, str]:
+    """(factor, unit) to show ``signal``: displacements in mm, everything else in SI."""
+    unit = unit_of(signal)
+    if unit == "m":
+        return 1e3, "mm"
+    return 1.0, unit
+
+
+def _label(signal: str) -> str:
+    _, unit = display_scale(signal)
+    return f"{SIGNAL_DESCRIPTIONS.get(signal, signal)} [{unit}]"
+
+
+def _series(curves: Mapping[str, object], n: int | None, owner: str) -> dict[str, np.ndarray]:
+    if not isinstance(curves, Mapping) or not curves:
+        raise ParameterError(owner, "curves", "a non-empty mapping label -> array", curves)
+    out = {}
+    for label, y in curves.items():
+        a = np.asarray(y, dtype=float).ravel()
+        if n is not None and a.size != n:
+            raise DataError(f"{owner}: curve '{label}' has {a.size} points; expected {n} "
+                            f"(one per abscissa value)")
+        out[str(label)] = a
+    return out
+
+
+def plot_time_histories(ax, time_s, curves: Mapping[str, object], signal: str,
+                        window_s: tuple[float, float] | None = None, title: str | None = None,
+                        linewidth: float = 0.8):
+    """Time histories of one signal for several cases (``curves``: label -> samples [SI]).
+
+    ``window_s`` (start, end) [s] shades an analysis window (e.g. the paper's 50-60 s of
+    Figure 15) without cutting the data. Displacements are shown in mm.
+    """
+    _check_ax(ax, "plot_time_histories")
+    t = np.asarray(time_s, dtype=float).ravel()
+    scale, _ = display_scale(signal)
+    for label, y in _series(curves, t.size, "plot_time_histories").items():
+        ax.plot(t, y * scale, label=label, linewidth=linewidth)
+    if window_s is not None:
+        ax.axvspan(window_s[0], window_s[1], color="0.85", zorder=0, label="window")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(_label(signal))
+    ax.set_title(title or SIGNAL_DESCRIPTIONS.get(signal, signal))
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small", loc="upper right")
+    return ax
+
+
+def plot_psd(ax, f_hz, curves: Mapping[str, object], signal: str, f_max_hz: float = 50.0,
+             logy: bool = True, title: str | None = None, reference: Mapping[str, object]
+             | None = None):
+    """One-sided PSD [unit^2/Hz] of one signal for several cases against frequency [Hz].
+
+    ``curves``: label -> PSD estimate (e.g. the periodogram of eq (73));
+    ``reference``: label -> exact model PSD on the same ``f_hz``, drawn dashed.
+    """
+    _check_ax(ax, "plot_psd")
+    f = np.asarray(f_hz, dtype=float).ravel()
+    keep = (f > 0) & (f <= f_max_hz)
+    scale, unit = display_scale(signal)
+    lines = {}
+    for label, G in _series(curves, f.size, "plot_psd").items():
+        (lines[label],) = ax.plot(f[keep], G[keep] * scale ** 2, label=label, linewidth=0.7,
+                                  alpha=0.8)
+    if reference:
+        for label, G in _series(reference, f.size, "plot_psd").items():
+            color = lines[label].get_color() if label in lines else None
+            ax.plot(f[keep], G[keep] * scale ** 2, "--", color=color, linewidth=1.2,
+                    label=f"{label} (exact)")
+    if logy:
+        ax.set_yscale("log")
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel(f"PSD [({unit})^2/Hz]")
+    ax.set_title(title or f"PSD of {SIGNAL_DESCRIPTIONS.get(signal, signal)}")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_frequency_response(ax, f_hz, curves: Mapping[str, object], signal: str,
+                            title: str | None = None, input_label: str = "road noise w"):
+    """|H(j 2 pi f)| from the road to one output, log-log, for several closed loops."""
+    _check_ax(ax, "plot_frequency_response")
+    f = np.asarray(f_hz, dtype=float).ravel()
+    scale, unit = display_scale(signal)
+    for label, H in curves.items():
+        h = np.abs(np.asarray(H).ravel())
+        if h.size != f.size:
+            raise DataError(f"plot_frequency_response: curve '{label}' has {h.size} points; "
+                            f"expected {f.size}")
+        ax.loglog(f, h * scale, label=str(label))
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel(f"|H| [{unit} per unit {input_label}]")
+    ax.set_title(title or f"{input_label} -> {SIGNAL_DESCRIPTIONS.get(signal, signal)}")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_forgetting_factor(ax, b, J, paper_J=None, spread=None, title: str | None = None):
+    """Filter index J against the forgetting factor b (the paper's Table 5 as a curve).
+
+    ``spread``: optional standard deviation of J over seeds (error bars);
+    ``paper_J``: the paper's values at the same b, drawn as markers.
+    """
+    _check_ax(ax, "plot_forgetting_factor")
+    b = np.asarray(b, dtype=float).ravel()
+    J = _series({"ridelab": J}, b.size, "plot_forgetting_factor")["ridelab"]
+    if spread is not None:
+        ax.errorbar(b, J, yerr=np.asarray(spread, float).ravel(), fmt="o-", ms=3,
+                    capsize=2, label="ridelab (mean +- sd over seeds)")
+    else:
+        ax.plot(b, J, "o-", ms=3, label="ridelab")
+    if paper_J is not None:
+        pj = _series({"paper": paper_J}, b.size, "plot_forgetting_factor")["paper"]
+        ax.plot(b, pj, "s--", ms=4, label="paper (Table 5)")
+    ax.axhline(1.0, color="0.5", linewidth=0.8)
+    ax.set_xlabel("forgetting factor b")
+    ax.set_ylabel("J (AKF error / KF error)")
+    ax.set_title(title or "Forgetting-factor search")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_bar_comparison(ax, labels: Sequence[str], groups: Mapping[str, object],
+                        ylabel: str, title: str = "", log: bool = False):
+    """Grouped bars: one group per label, one bar per entry of ``groups`` (name -> values)."""
+    _check_ax(ax, "plot_bar_comparison")
+    labels = [str(x) for x in labels]
+    data = _series(groups, len(labels), "plot_bar_comparison")
+    n = len(data)
+    width = 0.8 / n
+    x = np.arange(len(labels))
+    for i, (name, v) in enumerate(data.items()):
+        ax.bar(x + (i - (n - 1) / 2) * width, np.where(np.isfinite(v), v, 0.0), width,
+               label=name)
+    ax.set_xticks(x)
+    ax.set_xticklabels(labels, rotation=30, ha="right", fontsize="small")
+    if log:
+        ax.set_yscale("log")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(True, axis="y", alpha=0.3)
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_bias_bars(ax, labels: Sequence[str], biases: Mapping[str, object],
+                   title: str = "Estimation bias", ylabel: str = "mean |bias| [SI]"):
+    """Mean bias per index for observation / KF / AKF (the paper's Tables 6-7, Figure 16)."""
+    return plot_bar_comparison(ax, labels, biases, ylabel, title, log=True)
+
+
+def plot_convergence(ax, generation, best, mean=None, title: str = "GA convergence"):
+    """Best (and optionally mean) fitness per generation of a genetic algorithm."""
+    _check_ax(ax, "plot_convergence")
+    g = np.asarray(generation, dtype=float).ravel()
+    ax.plot(g, _series({"best": best}, g.size, "plot_convergence")["best"], "o-", ms=3,
+            label="best")
+    if mean is not None:
+        ax.plot(g, _series({"mean": mean}, g.size, "plot_convergence")["mean"], ".--",
+                label="population mean")
+    ax.set_xlabel("generation")
+    ax.set_ylabel("fitness (eq 57)")
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_window_comparison(ax, time_a_s, a, time_b_s, b, signal: str,
+                           window_s: tuple[float, float], labels=("test", "simulation")):
+    """Two records of one signal (e.g. test log and simulation, the paper's Figure 15) in an
+    analysis window [s], with their RMS in that window in the legend."""
+    _check_ax(ax, "plot_window_comparison")
+    lo, hi = float(window_s[0]), float(window_s[1])
+    if not hi > lo:
+        raise ParameterError("plot_window_comparison", "window_s", "(start, end) with end > "
+                             "start [s]", window_s)
+    scale, _ = display_scale(signal)
+    for t, y, label in ((time_a_s, a, labels[0]), (time_b_s, b, labels[1])):
+        t = np.asarray(t, float).ravel()
+        y = np.asarray(y, float).ravel()
+        if t.size != y.size:
+            raise DataError(f"plot_window_comparison: '{label}' has {t.size} times and "
+                            f"{y.size} values")
+        m = (t >= lo) & (t < hi)
+        r = float(np.sqrt(np.nanmean(y[m] ** 2))) if m.any() else float("nan")
+        ax.plot(t[m], y[m] * scale, linewidth=0.8, label=f"{label} (RMS {r * scale:.4g})")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(_label(signal))
+    ax.set_title(f"{SIGNAL_DESCRIPTIONS.get(signal, signal)}, {lo:g}-{hi:g} s")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small")
+    return ax
