@@ -7,8 +7,12 @@ import importlib
 import json
 import sys
 
-#: Benchmark name -> module (each has ``main(quick: bool) -> dict``).
-BENCHMARKS = {"simulation": "benchmarks.bench_simulation"}
+from pathlib import Path
+
+#: Benchmark name -> module: every ``benchmarks/bench_NAME.py``, each with
+#: ``main(quick: bool = False) -> dict`` that prints its table and returns its figures.
+BENCHMARKS = {p.stem[len("bench_"):]: f"benchmarks.{p.stem}"
+              for p in sorted(Path(__file__).parent.glob("bench_*.py"))}
 
 
 def main(argv: list[str] | None = None) -> int:

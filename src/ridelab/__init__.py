@@ -13,10 +13,11 @@ from .models import NamedStateSpace, driver_seat_half_car, half_car, paper_form
 from .controllers import OutputFeedback, Passive, StateFeedback
 from .analysis import state_covariance, stationary_rms
 from .metrics import comfort_summary, weighting_factor
+from .simulation import SimulationResult, simulate
 
 __all__ = ["__version__", "RidelabError", "ParameterError", "DataError", "ModelStructureError",
            "SolverError", "HalfCar", "SeatDriver", "Road", "Motor", "Parameters",
            "load_parameters", "save_parameters", "paper_parameters", "preset",
            "NamedStateSpace", "driver_seat_half_car", "half_car", "paper_form", "Passive",
            "StateFeedback", "OutputFeedback", "state_covariance", "stationary_rms",
-           "weighting_factor", "comfort_summary"]
+           "weighting_factor", "comfort_summary", "simulate", "SimulationResult"]

@@ -70,35 +70,123 @@ def _load_params(args):
     return params.replace_road(**changes) if changes else params
 
 
+CONTROLLER_HELP = ("passive | l2 (the paper's rho, quadratic reading) | lqg (the driverless "
+                   "baseline) | FILE (a controller saved with 'ridelab design ... --save')")
+
+
 def _controller(name: str, params):
-    from .controllers import Passive
+    """A controller by name, or loaded from a saved file."""
+    from pathlib import Path
+
+    from .controllers import L2GainDesign, LQGDesign, Passive, load_controller
+    from .models import driver_seat_half_car
     if name == "passive":
         return Passive()
-    raise ParameterError("ridelab", "--controller", "'passive' (the L2 and LQG designers "
-                         "are not built in this version)", name)
+    if name == "l2":
+        return L2GainDesign().design(driver_seat_half_car(params, rear_delay="pade"))
+    if name == "lqg":
+        return LQGDesign().design(params)
+    if Path(name).is_file():
+        return load_controller(name)
+    raise ParameterError("ridelab", "--controller", CONTROLLER_HELP, name)
+
+
+def _plant_for(controller, params):
+    """The 9-DOF plant the controller acts on (a state feedback needs the Padé states)."""
+    from .controllers import StateFeedback
+    from .models import driver_seat_half_car
+    if isinstance(controller, StateFeedback):
+        return driver_seat_half_car(params, rear_delay="pade")
+    return driver_seat_half_car(params)
 
 
 def _closed_loop(args, params):
-    from .models import driver_seat_half_car
-    plant = driver_seat_half_car(params)
-    return _controller(args.controller, params).closed_loop(plant)
+    controller = _controller(args.controller, params)
+    return controller.closed_loop(_plant_for(controller, params))
 
 
 # -- commands -----------------------------------------------------------------------------
 def cmd_analyze(args) -> int:
     from .analysis import stationary_rms
+    from .controllers import evaluate
     from .models.signals import SIGNALS, unit_of
     params = _load_params(args)
-    closed = _closed_loop(args, params)
+    controller = _controller(args.controller, params)
+    plant = _plant_for(controller, params)
+    closed = controller.closed_loop(plant)
     rms = stationary_rms(closed, list(SIGNALS))
-    out = {"controller": args.controller, "method": "lyapunov",
-           "rear_delay": closed.meta["rear_delay"],
+    ev = evaluate(plant, controller)
+    power = {axle: p.mean_w for axle, p in ev.power.items()}
+    out = {"controller": args.controller, "controller_name": controller.name,
+           "method": "lyapunov", "rear_delay": closed.meta["rear_delay"],
            "road": dataclasses.asdict(params.road), "rms": rms,
-           "units": {k: unit_of(k) for k in rms}}
+           "units": {k: unit_of(k) for k in rms},
+           "force_rms_n": {"front": rms["force_front_n"], "rear": rms["force_rear_n"]},
+           "mean_power_w": power,
+           "power_per_sprung_mass_w_per_kg": ev.power_per_sprung_mass_w_per_kg,
+           "current_rms_a": dict(ev.current_rms_a)}
     text = "\n".join(f"{k:22s} {v:12.6g} {unit_of(k)}" for k, v in rms.items())
+    text += "\n" + "\n".join(f"mean_power_{a:16s} {v:12.6g} W" for a, v in power.items())
     _emit(out, args.json, f"stationary RMS, controller {args.controller}, "
                           f"road class {params.road.iso_class} at {params.road.speed_m_s:g} m/s\n"
                           + text)
+    return 0
+
+
+def _parse_weights(text: str) -> list[float]:
+    try:
+        return [float(x) for x in text.split(",")]
+    except ValueError:
+        raise ParameterError("ridelab design l2", "--weights", "9 comma-separated numbers "
+                             "(rho_1..rho_9 of eq 55)", text) from None
+
+
+def cmd_design(args) -> int:
+    import warnings
+
+    from .controllers import (PAPER_RHO, L2GainDesign, LQGDesign, gain_in_paper_layout,
+                              save_controller)
+    from .controllers.storage import controller_to_dict
+    from .models import driver_seat_half_car
+    params = _load_params(args)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        if args.kind == "l2":
+            weights = _parse_weights(args.weights) if args.weights else list(PAPER_RHO)
+            designer = L2GainDesign(weights=weights, weighting=args.weighting,
+                                    method=args.method, margin=args.margin)
+            plant = driver_seat_half_car(params, rear_delay="pade")
+            ctrl = designer.design(plant)
+        else:
+            ctrl = LQGDesign().design(params)
+    for w in caught:
+        _say(f"ridelab: warning: {w.message}")
+    data = controller_to_dict(ctrl)
+    info = data["info"]
+    out = {"controller": ctrl.name, "type": data["type"], "info": info,
+           "warnings": [str(w.message) for w in caught]}
+    if args.kind == "l2":
+        out.update(gamma_min=info["gamma_min"], gamma=info["gamma"],
+                   solve_time_s=info["solve_time_s"], verification=info["verification"],
+                   gain={"K": data["K"], "state_names": data["state_names"],
+                         "control_inputs": data["control_inputs"]})
+        if args.paper_layout:
+            from .models.paper_form import PAPER_STATE_NAMES
+            out["gain_paper_layout"] = {"K": gain_in_paper_layout(ctrl, params).tolist(),
+                                        "state_names": list(PAPER_STATE_NAMES)}
+        text = (f"L2 design ({args.weighting}, {args.method}): gamma_min {info['gamma_min']:.6g}, "
+                f"gamma {info['gamma']:.6g}, closed-loop H-inf norm "
+                f"{info['verification'].get('hinf_norm', float('nan')):.6g}, "
+                f"solve time {info['solve_time_s'] * 1e3:.1f} ms")
+    else:
+        out.update({k: data[k] for k in ("Ac", "Bc", "Cc", "Dc", "measurement_names",
+                                          "controller_state_names")})
+        text = f"LQG design on the 4-DOF half car: {len(data['controller_state_names'])} states"
+    if args.save:
+        save_controller(ctrl, args.save)
+        _say(f"saved the controller to {args.save}")
+        out["saved"] = args.save
+    _emit(out, args.json, text)
     return 0
 
 
@@ -165,9 +253,34 @@ def build_parser() -> argparse.ArgumentParser:
 
     a = sub.add_parser("analyze", help="stationary RMS of every signal (Lyapunov)")
     _add_params_options(a)
-    a.add_argument("--controller", default="passive", help="passive (default)")
+    a.add_argument("--controller", default="passive", help=CONTROLLER_HELP)
     a.add_argument("--json", action="store_true", help="JSON on stdout")
     a.set_defaults(func=cmd_analyze)
+
+    d = sub.add_parser("design", help="design a controller: l2 (L2-gain state feedback) or "
+                       "lqg (the driverless baseline)")
+    dsub = d.add_subparsers(dest="kind", metavar="KIND", parser_class=_Parser, required=True)
+    d2 = dsub.add_parser("l2", help="L2-gain (H-infinity) state feedback, eqs 42-56")
+    _add_params_options(d2)
+    d2.add_argument("--weights", metavar="R1,...,R9", help="rho_1..rho_9 of eq (55) (default: "
+                    "the paper's 1,1037,255,1723,7316,40312,2345,8914,44872)")
+    d2.add_argument("--weighting", choices=["quadratic", "literal"], default="quadratic",
+                    help="Y = diag(sqrt(rho)) y (quadratic, reproduces gamma 13.686 within 3 %%) "
+                         "or diag(rho) y (literal)")
+    d2.add_argument("--method", choices=["riccati", "lmi"], default="riccati",
+                    help="gamma_min by the game-Riccati iteration (ms) or the LMI (54) (~1 s)")
+    d2.add_argument("--margin", type=float, default=0.01,
+                    help="design at gamma = (1 + margin) gamma_min (default 0.01)")
+    d2.add_argument("--paper-layout", action="store_true",
+                    help="also print the gain in the paper's 24-state layout")
+    d2.add_argument("--save", metavar="FILE", help="store the controller (JSON)")
+    d2.add_argument("--json", action="store_true")
+    d2.set_defaults(func=cmd_design)
+    dq = dsub.add_parser("lqg", help="LQR + Kalman filter on the half car without driver")
+    _add_params_options(dq)
+    dq.add_argument("--save", metavar="FILE", help="store the controller (JSON)")
+    dq.add_argument("--json", action="store_true")
+    dq.set_defaults(func=cmd_design)
 
     s = sub.add_parser("structure", help="controllability, observability and hidden modes")
     _add_params_options(s)
@@ -177,7 +290,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     m = sub.add_parser("simulate", help="time-domain runs over seeds")
     _add_params_options(m)
-    m.add_argument("--controller", default="passive")
+    m.add_argument("--controller", default="passive", help=CONTROLLER_HELP)
     m.add_argument("--duration", type=float, default=100.0, help="[s] (default 100)")
     m.add_argument("--dt", type=float, default=0.01, help="sample time [s] (default 0.01)")
     m.add_argument("--seed", type=int, default=1, help="first seed (default 1)")
