@@ -108,3 +108,39 @@ def test_every_command_has_help(cmd, capsys):
         main([cmd, "--help"])
     assert info.value.code == 0
     assert "usage" in capsys.readouterr().out
+
+
+def test_design_l2_json_and_save(capsys, tmp_path):
+    path = tmp_path / "l2.json"
+    code, out, _ = run(capsys, "design", "l2", "--json", "--save", str(path))
+    data = json.loads(out)
+    assert code == 0
+    # gamma_min of the paper's rho, quadratic reading: within 5 % of 13.686 (Section 3.2)
+    assert abs(data["gamma_min"] / 13.686 - 1) < 0.05
+    assert data["gamma"] == pytest.approx(1.01 * data["gamma_min"])
+    assert len(data["gain"]["K"]) == 2 and len(data["gain"]["state_names"]) == 22
+    assert data["verification"]["hinf_norm"] <= data["gamma"]
+    # the saved controller drives analyze
+    code, out, _ = run(capsys, "analyze", "--controller", str(path), "--json")
+    res = json.loads(out)
+    assert code == 0 and res["force_rms_n"]["front"] > 0 and "front" in res["mean_power_w"]
+
+
+def test_design_l2_paper_layout(capsys):
+    code, out, _ = run(capsys, "design", "l2", "--json", "--paper-layout")
+    data = json.loads(out)
+    assert len(data["gain_paper_layout"]["K"][0]) == 24
+
+
+def test_design_bad_weights(capsys):
+    code, _, err = run(capsys, "design", "l2", "--weights", "1,2,x")
+    assert code == 2 and "'--weights'" in err
+    code, _, err = run(capsys, "design", "l2", "--weights", "1,2,3")
+    assert code == 2 and "'weights' parameter of L2GainDesign" in err
+
+
+def test_analyze_lqg(capsys):
+    code, out, _ = run(capsys, "analyze", "--controller", "lqg", "--json")
+    data = json.loads(out)
+    assert code == 0 and data["controller_name"] == "lqg"
+    assert data["rms"]["head_acc_m_s2"] < 0.5058      # below passive

@@ -1,0 +1,63 @@
+"""Controller storage: JSON round trip and clear errors for bad files."""
+
+import json
+
+import numpy as np
+import pytest
+
+from ridelab.analysis import stationary_rms
+from ridelab.controllers import (L2GainDesign, LQGDesign, Passive, load_controller,
+                                 save_controller)
+from ridelab.errors import DataError
+from ridelab.models import driver_seat_half_car
+
+
+@pytest.fixture(scope="module")
+def plant(params):
+    return driver_seat_half_car(params)
+
+
+def test_state_feedback_round_trip(tmp_path, plant):
+    ctrl = L2GainDesign().design(plant)
+    loaded = load_controller(save_controller(ctrl, tmp_path / "l2.json"))
+    assert np.array_equal(loaded.K, ctrl.K) and loaded.state_names == ctrl.state_names
+    assert loaded.info["gamma_min"] == ctrl.info["gamma_min"]
+    a = stationary_rms(ctrl.closed_loop(plant))
+    b = stationary_rms(loaded.closed_loop(plant))
+    assert a == b
+
+
+def test_output_feedback_round_trip(tmp_path, params, plant):
+    ctrl = LQGDesign().design(params)
+    loaded = load_controller(save_controller(ctrl, tmp_path / "lqg.json"))
+    for m in ("Ac", "Bc", "Cc", "Dc"):
+        assert np.array_equal(getattr(loaded, m), getattr(ctrl, m))
+    assert stationary_rms(loaded.closed_loop(plant)) == stationary_rms(ctrl.closed_loop(plant))
+
+
+def test_passive_round_trip(tmp_path):
+    assert isinstance(load_controller(save_controller(Passive(), tmp_path / "p.json")), Passive)
+
+
+@pytest.mark.parametrize("content,needle", [
+    ("not json", "not valid JSON"),
+    ('{"format": "something-else"}', "not a ridelab controller file"),
+    ('{"format": "ridelab-controller", "type": "Fuzzy"}', "'type' must be"),
+    ('{"format": "ridelab-controller", "type": "StateFeedback", "state_names": ["a"], '
+     '"control_inputs": ["force_front_n", "force_rear_n"]}', "'K' is missing"),
+    ('{"format": "ridelab-controller", "type": "StateFeedback", "K": [[1, 2]], '
+     '"state_names": ["a"], "control_inputs": ["force_front_n", "force_rear_n"]}', "shape"),
+    ('{"format": "ridelab-controller", "type": "StateFeedback", "K": [["x"]], '
+     '"state_names": ["a"], "control_inputs": ["u"]}', "matrix of numbers"),
+])
+def test_bad_files(tmp_path, content, needle):
+    path = tmp_path / "bad.json"
+    path.write_text(content)
+    with pytest.raises(DataError, match=needle) as info:
+        load_controller(path)
+    assert str(path) in str(info.value)
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(DataError, match="cannot read"):
+        load_controller(tmp_path / "nope.json")
