@@ -1,0 +1,24 @@
+"""The README's Python example runs and has at most ten lines of code (plus imports)."""
+
+import re
+from pathlib import Path
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def test_readme_example_runs(capsys):
+    text = README.read_text()
+    code = re.search(r"## In ten lines of Python\n\n```python\n(.*?)```", text, re.S).group(1)
+    body = [l for l in code.splitlines() if l.strip() and not l.startswith(("import", "from"))]
+    assert len(body) <= 10
+    exec(compile(code, "README.md", "exec"), {})
+    out = capsys.readouterr().out
+    assert "passive: head 0.506" in out and "gamma_min = 13.2" in out
+
+
+def test_readme_gives_the_two_setup_commands():
+    text = README.read_text()
+    assert 'python -m pip install . && ridelab reproduce' in text
+    assert 'python -m pip install ".[test]" && python -m pytest' in text
+    ci = (README.parent / ".ci" / "run").read_text()
+    assert 'python -m pip install ".[test]" && python -m pytest' in ci
