@@ -20,14 +20,6 @@ from ridelab.simulation import covariance_factor, discretize, van_loan_covarianc
 DT = 0.01
 
 
-@pytest.fixture(scope="module")
-def params():
-    return paper_parameters()
-
-
-@pytest.fixture(scope="module")
-def plant(params):
-    return driver_seat_half_car(params)
 
 
 def _scaled_error(X, Y, scale_cov):

@@ -19,20 +19,11 @@ from ridelab.energy.power import force_row
 from ridelab.errors import DataError, ModelStructureError, ParameterError
 from ridelab.models import driver_seat_half_car
 from ridelab.models import signals as S
-from ridelab.params import paper_parameters
 
 #: Statistical tolerance of the simulation checks, in standard errors across seeds.
 SE_FACTOR = 4.5
 
 
-@pytest.fixture(scope="module")
-def params():
-    return paper_parameters()
-
-
-@pytest.fixture(scope="module")
-def plant(params):
-    return driver_seat_half_car(params, rear_delay="pade")
 
 
 @pytest.fixture(scope="module")

@@ -17,7 +17,6 @@ from ridelab.energy import MultiLinkGeometry, stationary_power
 from ridelab.errors import ModelStructureError, ParameterError
 from ridelab.models import driver_seat_half_car, half_car
 from ridelab.models import signals as S
-from ridelab.params import paper_parameters
 
 #: ridelab's own passive stationary RMS on the 9-DOF plant (Padé delay), as quoted in the
 #: task brief to 3 significant digits (a regression check; the paper's passive column
@@ -34,14 +33,6 @@ QUOTED_DIGITS_HALF_UNIT = {"head_acc_m_s2": 5e-4, "hip_acc_m_s2": 5e-4,
                            "dtd_rear_m": 5e-6}
 
 
-@pytest.fixture(scope="module")
-def params():
-    return paper_parameters()
-
-
-@pytest.fixture(scope="module")
-def plant(params):
-    return driver_seat_half_car(params)
 
 
 @pytest.fixture(scope="module")

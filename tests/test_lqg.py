@@ -13,12 +13,7 @@ from ridelab.controllers.lqg import LQGDesign, LQGWeights, SensorNoise
 from ridelab.errors import ParameterError
 from ridelab.models import driver_seat_half_car, half_car
 from ridelab.models import signals as S
-from ridelab.params import paper_parameters
 
-
-@pytest.fixture(scope="module")
-def params():
-    return paper_parameters()
 
 
 @pytest.fixture(scope="module")

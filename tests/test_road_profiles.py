@@ -13,7 +13,6 @@ from ridelab.controllers.base import OutputFeedback, Passive, StateFeedback
 from ridelab.errors import DataError, ModelStructureError, ParameterError
 from ridelab.models import driver_seat_half_car, mechanics
 from ridelab.models import signals as S
-from ridelab.params import paper_parameters
 from ridelab.road import (CosineBump, MeasuredProfile, RoadProfile, bump,
                           deterministic_road_response, example_profile_path, load_profile_csv,
                           pothole, profile_from_samples, road_input_plant, save_profile_csv,
@@ -21,10 +20,6 @@ from ridelab.road import (CosineBump, MeasuredProfile, RoadProfile, bump,
 from ridelab.road.iso8608 import cutoff_rad_s, shaping_gain
 from ridelab.road.measured import synthetic_example_elevation_m, write_synthetic_example
 
-
-@pytest.fixture(scope="module")
-def params():
-    return paper_parameters()
 
 
 # -- profile shapes ----------------------------------------------------------------------------

@@ -26,10 +26,6 @@ SLOW_AND_FAST = ["head_acc_m_s2", "pitch_acc_rad_s2", "body_acc_rear_m_s2", "sws
                  "dtd_rear_m"]
 
 
-@pytest.fixture(scope="module")
-def params():
-    return paper_parameters()
-
 
 @pytest.fixture(scope="module")
 def pade(params):

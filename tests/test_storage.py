@@ -12,10 +12,6 @@ from ridelab.errors import DataError
 from ridelab.models import driver_seat_half_car
 
 
-@pytest.fixture(scope="module")
-def plant(params):
-    return driver_seat_half_car(params)
-
 
 def test_state_feedback_round_trip(tmp_path, plant):
     ctrl = L2GainDesign().design(plant)

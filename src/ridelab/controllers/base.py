@@ -19,6 +19,14 @@ from ..models import signals as S
 from ..models.statespace import NamedStateSpace, _frozen
 
 
+def _tagged(sys: NamedStateSpace, controller: str) -> NamedStateSpace:
+    """The same system with ``meta["controller"]`` set."""
+    meta = dict(sys.meta)
+    meta["controller"] = controller
+    return NamedStateSpace(sys.A, sys.B, sys.C, sys.D, sys.state_names, sys.input_names,
+                           sys.output_names, meta)
+
+
 class Controller:
     """Interface: ``closed_loop(plant) -> NamedStateSpace``; ``name``; ``info``."""
 
@@ -38,11 +46,7 @@ class Passive(Controller):
 
     def closed_loop(self, plant: NamedStateSpace) -> NamedStateSpace:
         noise = [n for n in plant.input_names if n not in S.CONTROL_INPUTS]
-        sys = plant.select(inputs=noise)
-        meta = dict(sys.meta)
-        meta["controller"] = self.name
-        return NamedStateSpace(sys.A, sys.B, sys.C, sys.D, sys.state_names, sys.input_names,
-                               sys.output_names, meta)
+        return _tagged(plant.select(inputs=noise), self.name)
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,11 +75,7 @@ class StateFeedback(Controller):
             raise ModelStructureError(
                 f"controller '{self.name}' was designed for states {list(self.state_names)}, "
                 f"the plant has {list(plant.state_names)}")
-        sys = plant.with_feedback(self.K, self.control_inputs)
-        meta = dict(sys.meta)
-        meta["controller"] = self.name
-        return NamedStateSpace(sys.A, sys.B, sys.C, sys.D, sys.state_names, sys.input_names,
-                               sys.output_names, meta)
+        return _tagged(plant.with_feedback(self.K, self.control_inputs), self.name)
 
 
 @dataclass(frozen=True, eq=False)
