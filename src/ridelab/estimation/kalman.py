@@ -1,0 +1,368 @@
+"""Linear Kalman filter (seed paper eqs 82-86), batched over seeds, Joseph-form covariance.
+
+Recursion implemented (k = 0, 1, ...; the filter starts from the prior xhat[0|-1] = x0,
+P[0|-1] = P0; ``u[k-1]`` is the force held over the previous step, 0 in the closed-loop form)::
+
+    xhat[k|k-1] = Phi xhat[k-1|k-1] + Gamma_u u[k-1]                  eq (82)
+    P[k|k-1]    = Phi P[k-1|k-1] Phi^T + Qd                           eq (83)  (Qd: Van Loan)
+    e[k]        = z[k] - H xhat[k|k-1] - D_u u[k-1]                   innovation ("margin")
+    S[k]        = H P[k|k-1] H^T + R
+    L[k]        = P[k|k-1] H^T S[k]^-1                                 eq (85)
+    xhat[k|k]   = xhat[k|k-1] + L[k] e[k]                              eq (84)
+    P[k|k]      = (I - L H) P[k|k-1] (I - L H)^T + L R L^T             eq (86), Joseph form
+
+The paper prints (86) as P = (I - K H) P, which is only right for the exact optimal gain;
+the Joseph form is the covariance of the error for the gain actually used, so rounding in L
+enters at second order. It is evaluated as P - L (HP) - (HP)^T L^T + L S L^T, which is
+algebraically identical to the product form for any L and costs O(n^2 p) instead of O(n^3)
+(``joseph="product"`` uses the literal product form; the tests check the two agree).
+
+Missing data and outliers. A NaN in z[k] removes that channel from the update: its row of H
+is dropped (its innovation and gain column are zero), which is exactly the update with the
+remaining channels. An optional innovation gate rejects channel i when
+e_i^2 > gate_sigma^2 S_ii (a per-channel chi-square test with one degree of freedom,
+gate_sigma = 5 has a false-alarm rate of 5.7e-7 per sample for a correct model); a rejected
+channel is treated as missing and counted in ``FilterResult.rejections``. Without a gate a
+stuck sensor drags the estimate towards the frozen value (the filter trusts it like any
+other sample) and a spike of size A moves the estimate by L A in one step, then decays with
+the filter's dynamics; with the gate both are ignored once their innovation exceeds the gate.
+
+Batching. The covariance recursion does not depend on the data, so while no seed has a
+missing or rejected channel the filter keeps ONE covariance for all seeds (``P`` without a
+seed axis) and, once it has converged (the scaled change of P[k|k] below ``freeze_rtol``),
+freezes the gain at its steady-state value. The first missing/rejected channel switches to
+one covariance per seed (batched numpy).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..errors import ParameterError, SolverError
+from .model import EstimationModel
+
+JOSEPH_FORMS = ("expanded", "product")
+
+
+def _as_float(owner, name, value, *, allow_none=False, lo=0.0, lo_open=True):
+    if value is None and allow_none:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+            or (value <= lo if lo_open else value < lo):
+        raise ParameterError(owner, name, f"a finite number {'>' if lo_open else '>='} {lo:g}"
+                             + (" or None" if allow_none else ""), value)
+    return float(value)
+
+
+def steady_state_gain(model: EstimationModel, R: np.ndarray | None = None
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Steady-state filter gain L (n, p) and prior/posterior covariances of the model.
+
+    P_prior solves the filter DARE P = Phi (P - P H^T (H P H^T + R)^-1 H P) Phi^T + Qd
+    (scipy ``solve_discrete_are`` on the dual problem, residual checked);
+    L = P_prior H^T (H P_prior H^T + R)^-1 and P_post = (I - L H) P_prior. python-control's
+    ``dlqe`` returns the predictor gain Phi L and the same P_prior.
+    """
+    R = model.R if R is None else np.asarray(R, float)
+    Phi, H, Q = model.Phi, model.H, model.Qd
+    try:
+        P = sla.solve_discrete_are(Phi.T, H.T, Q, R)
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise SolverError(f"the filter Riccati equation has no solution: {exc}",
+                          status="failed") from exc
+    P = 0.5 * (P + P.T)
+    S = H @ P @ H.T + R
+    L = np.linalg.solve(S, H @ P).T
+    res = Phi @ (P - L @ H @ P) @ Phi.T + Q - P
+    if not np.all(np.isfinite(P)) or np.abs(res).max() > 1e-8 * np.abs(P).max():
+        raise SolverError("the filter Riccati solution failed its residual check",
+                          status="residual")
+    I_LH = np.eye(len(P)) - L @ H
+    Pp = I_LH @ P @ I_LH.T + L @ R @ L.T
+    return L, P, 0.5 * (Pp + Pp.T)
+
+
+@dataclass
+class FilterResult:
+    """Posterior estimates and diagnostics of a filter run over seeds.
+
+    ``x_post`` (n_seeds, n_steps, n) [SI]; ``innovations`` (n_seeds, n_steps, p) (0 where a
+    channel was missing/rejected); ``rejections`` and ``missing`` (n_seeds, p) counts;
+    ``guard_count`` (n_seeds, p) times the R guard acted (adaptive filter only);
+    ``R_trace`` (n_seeds, n_steps, p) the diagonal of R used at each step; ``info`` extra facts.
+    """
+
+    x_post: np.ndarray
+    innovations: np.ndarray
+    rejections: np.ndarray
+    missing: np.ndarray
+    guard_count: np.ndarray
+    R_trace: np.ndarray
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+class FilterEngine:
+    """Step-by-step batched filter state (one row per seed); built by a filter's ``start``.
+
+    ``step(z, u_prev)`` takes z[k] (n_seeds, p) and u[k-1] (n_seeds, m) and returns
+    xhat[k|k] (n_seeds, n). The adaptive filter overrides :meth:`_adapt`.
+    """
+
+    def __init__(self, model: EstimationModel, n_seeds: int, R0: np.ndarray,
+                 x0: np.ndarray | None, P0: np.ndarray | None, gate_sigma: float | None,
+                 joseph: str, freeze_rtol: float | None, shared_ok: bool):
+        self.model = model
+        n, p = model.n_states, model.n_measurements
+        self.n_seeds = n_seeds
+        self.PhiT = np.ascontiguousarray(model.Phi.T)
+        self.Phi = np.ascontiguousarray(model.Phi)
+        self.HT = np.ascontiguousarray(model.H.T)
+        self.H = np.ascontiguousarray(model.H)
+        self.Q = np.asarray(model.Qd)
+        self.GuT = np.ascontiguousarray(model.Gamma_u.T)
+        self.DuT = np.ascontiguousarray(model.D_u.T)
+        self.x = np.zeros((n_seeds, n)) if x0 is None else np.broadcast_to(
+            np.asarray(x0, float), (n_seeds, n)).copy()
+        P0 = model.P0 if P0 is None else np.asarray(P0, float)
+        self.shared = shared_ok                  # one P for all seeds
+        self.P = P0.copy() if self.shared else np.broadcast_to(P0, (n_seeds, n, n)).copy()
+        self.R = np.broadcast_to(np.asarray(R0, float), (n_seeds, p, p)).copy()
+        self.gate = gate_sigma
+        self.joseph = joseph
+        self.freeze_rtol = freeze_rtol
+        self.frozen_gain: np.ndarray | None = None
+        self.k = 0
+        self.first = True
+        self.rejections = np.zeros((n_seeds, p), dtype=np.int64)
+        self.missing = np.zeros((n_seeds, p), dtype=np.int64)
+        self.guard_count = np.zeros((n_seeds, p), dtype=np.int64)
+        self.last_innovation = np.zeros((n_seeds, p))
+        self.freeze_step: int | None = None
+        self._eye_p = np.eye(p)
+
+    # -- hooks -------------------------------------------------------------------------------
+    adaptive = False
+
+    def _adapt(self, e, HPH, mask):  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    def _mean(self) -> np.ndarray | None:
+        return None
+
+    # -- covariance helpers --------------------------------------------------------------------
+    def _predict_cov(self):
+        if self.shared:
+            if self.frozen_gain is None:
+                self.P = self.Phi @ self.P @ self.PhiT + self.Q                 # eq (83)
+            return
+        s, n, _ = self.P.shape
+        A = (self.P.reshape(s * n, n) @ self.PhiT).reshape(s, n, n)           # P Phi^T
+        B = np.ascontiguousarray(A.transpose(0, 2, 1))                         # Phi P (P sym.)
+        self.P = (B.reshape(s * n, n) @ self.PhiT).reshape(s, n, n) + self.Q   # eq (83)
+
+    def _unshare(self):
+        if self.shared:
+            n = self.P.shape[-1]
+            if self.frozen_gain is not None:
+                self.P = self._P_prior_frozen.copy()
+            self.P = np.broadcast_to(self.P, (self.n_seeds, n, n)).copy()
+            self.shared = False
+            self.frozen_gain = None
+
+    # -- one step ------------------------------------------------------------------------------
+    def step(self, z: np.ndarray, u_prev: np.ndarray | None = None) -> np.ndarray:
+        m = self.model
+        z = np.asarray(z, float).reshape(self.n_seeds, m.n_measurements)
+        if not self.first:
+            self.x = self.x @ self.PhiT                                         # eq (82)
+            if u_prev is not None and self.GuT.shape[0]:
+                self.x += u_prev @ self.GuT
+            self._predict_cov()                                                 # eq (83)
+        self.first = False
+        zp = self.x @ self.HT
+        if u_prev is not None and self.DuT.shape[0]:
+            zp = zp + u_prev @ self.DuT
+        mask = np.isfinite(z)
+        self.missing += ~mask
+        e = np.where(mask, z - zp, 0.0)
+        r = self._mean()
+        if r is not None:
+            e_raw = e
+            e = np.where(mask, e - r, 0.0)                                      # eq (92)
+        if not mask.all() and self.shared:
+            self._unshare()
+        # H P H^T with the prior P
+        if self.shared:
+            if self.frozen_gain is not None:
+                HPH = self._HPH_frozen
+                PHt = None
+            else:
+                PHt = self.P @ self.HT
+                HPH = self.H @ PHt
+            HPHb = HPH[None]
+        else:
+            s, n, _ = self.P.shape
+            PHt = (self.P.reshape(s * n, n) @ self.HT).reshape(s, n, -1)
+            HPHb = np.matmul(self.H, PHt)
+        if self.gate is not None:
+            Sd = np.diagonal(HPHb, axis1=1, axis2=2) + np.diagonal(self.R, axis1=1, axis2=2)
+            rej = mask & (e * e > self.gate ** 2 * Sd)
+            if rej.any():
+                self.rejections += rej
+                mask = mask & ~rej
+                e = np.where(mask, e, 0.0)
+                if self.shared:
+                    self._unshare()
+                    s, n, _ = self.P.shape
+                    PHt = (self.P.reshape(s * n, n) @ self.HT).reshape(s, n, -1)
+                    HPHb = np.matmul(self.H, PHt)
+        if self.adaptive:
+            self._adapt(e, HPHb, mask, e_raw if r is not None else e)       # eqs (87)-(88)
+        self.last_innovation = e
+        if self.shared:
+            self._update_shared(e, PHt, HPH)
+        else:
+            self._update_batched(e, PHt, HPHb, mask)
+        self.k += 1
+        return self.x
+
+    def _update_shared(self, e, PHt, HPH):
+        if self.frozen_gain is not None:
+            self.x = self.x + e @ self.frozen_gain.T                            # eq (84)
+            return
+        R = self.R[0]
+        Sm = HPH + R
+        L = np.linalg.solve(Sm, PHt.T).T                                        # eq (85)
+        self.x = self.x + e @ L.T                                               # eq (84)
+        Pprior = self.P
+        Pnew = _joseph(Pprior, L, self.H, R, Sm, PHt, self.joseph)              # eq (86)
+        if self.freeze_rtol is not None:
+            d = np.sqrt(np.clip(np.diag(Pnew), 1e-300, None))
+            if hasattr(self, "_P_post_last"):
+                change = np.abs(Pnew - self._P_post_last) / np.outer(d, d)
+                if change.max() < self.freeze_rtol:
+                    self.frozen_gain = L
+                    self._HPH_frozen = HPH
+                    self._P_prior_frozen = Pprior
+                    self.freeze_step = self.k
+            self._P_post_last = Pnew
+        self.P = Pnew
+
+    def _update_batched(self, e, PHt, HPH, mask):
+        mm = mask[:, :, None] & mask[:, None, :]
+        Sm = np.where(mm, HPH + self.R, 0.0) + (~mask)[:, :, None] * self._eye_p
+        PHt = PHt * mask[:, None, :]
+        # eq (85), (s, p, n); inv + matmul is ~2.5x faster than a batched solve for 6x6 S
+        LT = np.matmul(np.linalg.inv(Sm), PHt.transpose(0, 2, 1))
+        self.x = self.x + np.einsum("spn,sp->sn", LT, e)                        # eq (84)
+        L = LT.transpose(0, 2, 1)
+        if self.joseph == "product":
+            n = self.P.shape[-1]
+            I_LH = np.eye(n) - np.matmul(L, self.H)     # L's missing columns are 0
+            Reff = np.where(mm, self.R, 0.0)
+            P = I_LH @ self.P @ I_LH.transpose(0, 2, 1) + L @ Reff @ LT
+        else:
+            A = np.matmul(L, PHt.transpose(0, 2, 1))                            # L (H P)
+            P = self.P - A - A.transpose(0, 2, 1) + np.matmul(np.matmul(L, Sm), LT)  # eq (86)
+        self.P = 0.5 * (P + P.transpose(0, 2, 1))
+
+    def R_diagonal(self) -> np.ndarray:
+        return np.diagonal(self.R, axis1=1, axis2=2).copy()
+
+
+def _joseph(P, L, H, R, Sm, PHt, form):
+    """Eq (86) in Joseph form for one covariance."""
+    if form == "product":
+        I_LH = np.eye(len(P)) - L @ H
+        out = I_LH @ P @ I_LH.T + L @ R @ L.T
+    else:
+        A = L @ PHt.T
+        out = P - A - A.T + L @ Sm @ L.T
+    return 0.5 * (out + out.T)
+
+
+def _check_z(model: EstimationModel, Z, U):
+    Z = np.asarray(Z, float)
+    if Z.ndim == 2:
+        Z = Z[None]
+    if Z.ndim != 3 or Z.shape[2] != model.n_measurements:
+        raise ParameterError("filter", "Z", f"an array (n_seeds, n_steps, "
+                             f"{model.n_measurements}) of measurements", Z.shape)
+    if np.isinf(Z).any():
+        raise ParameterError("filter", "Z", "finite measurements or NaN for a missing sample",
+                             "an infinite value")
+    if U is not None:
+        U = np.asarray(U, float)
+        if U.ndim == 2:
+            U = U[None]
+        if U.shape[:2] != Z.shape[:2] or U.shape[2] != len(model.control_inputs):
+            raise ParameterError("filter", "U", f"an array {Z.shape[:2] + (len(model.control_inputs),)}"
+                                 " of held forces u[k-1] [N]", U.shape)
+    return Z, U
+
+
+@dataclass(frozen=True)
+class KalmanFilter:
+    """The linear Kalman filter (eqs 82-86) with a fixed measurement covariance.
+
+    ``R``: the filter's assumed R (default: the model's); ``P0``/``x0``: the prior at k = 0
+    (default: the model's stationary P0 and 0); ``gate_sigma``: innovation gate (None: off);
+    ``joseph``: "expanded" | "product"; ``freeze_rtol``: freeze the shared gain once the scaled
+    change of P[k|k] is below it (None: never).
+    """
+
+    R: Any = None
+    P0: Any = None
+    x0: Any = None
+    gate_sigma: float | None = None
+    joseph: str = "expanded"
+    freeze_rtol: float | None = 1e-12
+    name: str = "kf"
+
+    def __post_init__(self):
+        _as_float(type(self).__name__, "gate_sigma", self.gate_sigma, allow_none=True)
+        _as_float(type(self).__name__, "freeze_rtol", self.freeze_rtol, allow_none=True)
+        if self.joseph not in JOSEPH_FORMS:
+            raise ParameterError(type(self).__name__, "joseph", f"one of {JOSEPH_FORMS}",
+                                 self.joseph)
+
+    def _R0(self, model):
+        R = model.R if self.R is None else np.asarray(self.R, float)
+        p = model.n_measurements
+        if R.shape != (p, p) or not np.all(np.isfinite(R)) \
+                or np.linalg.eigvalsh(0.5 * (R + R.T)).min() <= 0:
+            raise ParameterError(type(self).__name__, "R", f"a symmetric positive definite "
+                                 f"{p}x{p} matrix", R.shape if hasattr(R, "shape") else R)
+        return 0.5 * (R + R.T)
+
+    def start(self, model: EstimationModel, n_seeds: int) -> FilterEngine:
+        return FilterEngine(model, n_seeds, self._R0(model), self.x0, self.P0, self.gate_sigma,
+                            self.joseph, self.freeze_rtol, shared_ok=True)
+
+    def run(self, model: EstimationModel, Z, U=None, keep_R: bool = False) -> FilterResult:
+        """Filter measurements Z (n_seeds, n_steps, p) (NaN = missing) with held forces
+        U (n_seeds, n_steps, m) (U[:, k] is u[k-1]; None in the closed-loop form)."""
+        Z, U = _check_z(model, Z, U)
+        s, N, p = Z.shape
+        eng = self.start(model, s)
+        X = np.empty((s, N, model.n_states))
+        E = np.empty((s, N, p))
+        Rt = np.empty((s, N, p)) if keep_R else None
+        for k in range(N):
+            X[:, k] = eng.step(Z[:, k], None if U is None else U[:, k])
+            E[:, k] = eng.last_innovation
+            if keep_R:
+                Rt[:, k] = eng.R_diagonal()
+        info = {"filter": self.name, "freeze_step": eng.freeze_step,
+                "shared_covariance_at_end": eng.shared}
+        info.update(getattr(eng, "info", lambda: {})())
+        return FilterResult(X, E, eng.rejections, eng.missing, eng.guard_count,
+                            Rt if keep_R else np.empty((s, 0, p)), info)
+
+
+__all__ = ["KalmanFilter", "FilterEngine", "FilterResult", "steady_state_gain", "JOSEPH_FORMS"]
