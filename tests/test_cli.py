@@ -144,3 +144,45 @@ def test_analyze_lqg(capsys):
     data = json.loads(out)
     assert code == 0 and data["controller_name"] == "lqg"
     assert data["rms"]["head_acc_m_s2"] < 0.5058      # below passive
+
+
+def test_simulate_writes_csv_with_metadata(capsys, tmp_path):
+    from ridelab.simulation import SimulationResult
+    path = tmp_path / "sim.csv"
+    code, out, err = run(capsys, "simulate", "--duration", "2", "--seeds", "2", "--quiet",
+                         "--signals", "head_acc_m_s2,sws_front_m", "--out", str(path), "--json")
+    assert code == 0
+    res = SimulationResult.from_csv(path)
+    assert list(res.seeds) == [1, 2] and res.n_steps == 200
+    assert res.metadata["controller"] == "passive"
+    assert json.loads(out)["rms"]["head_acc_m_s2"][0] > 0
+
+
+def test_simulate_interrupt_keeps_finished_seeds(capsys, tmp_path, monkeypatch):
+    """Ctrl-C during the second batch: the first batch's seeds are written, exit 130."""
+    import ridelab.simulation.engine as engine
+    real = engine._run_batch
+    calls = []
+
+    def flaky(plan, seeds, *a, **k):
+        calls.append(list(seeds))
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(plan, seeds, *a, **k)
+
+    monkeypatch.setattr(engine, "_run_batch", flaky)
+    monkeypatch.setattr(engine, "DEFAULT_BATCH", 16)
+    path = tmp_path / "sim.csv"
+    from ridelab.simulation import simulate
+    import ridelab
+    sys_ = ridelab.Passive().closed_loop(ridelab.driver_seat_half_car(ridelab.paper_parameters()))
+    with pytest.raises(engine.SimulationInterrupted) as info:
+        simulate(sys_, duration_s=1.0, seeds=[1, 2, 3, 4], batch_size=2)
+    assert list(info.value.result.seeds) == [1, 2]
+    calls.clear()
+    code, out, err = run(capsys, "simulate", "--duration", "1", "--seeds", "40", "--quiet",
+                         "--out", str(path), "--json")
+    assert code == 130 and "interrupted" in err
+    data = json.loads(out)
+    assert data["interrupted"] and len(data["seeds"]) == len(calls[0]) < 40
+    assert path.exists()

@@ -205,24 +205,37 @@ def cmd_structure(args) -> int:
 
 
 def cmd_simulate(args) -> int:
-    from .simulation import simulate
+    from .simulation import SimulationInterrupted, simulate
     params = _load_params(args)
     closed = _closed_loop(args, params)
+    if args.seeds < 1:
+        raise ParameterError("ridelab simulate", "--seeds", "an integer >= 1", args.seeds)
     seeds = list(range(args.seed, args.seed + args.seeds))
     signals = args.signals.split(",") if args.signals else None
-    result = simulate(closed, duration_s=args.duration, dt_s=args.dt, seeds=seeds,
-                      signals=signals, noise=args.noise,
-                      progress=None if args.quiet else _say)
-    if args.out:
+    keep = "stats" if (args.stats_only and not args.out) else "series"
+    if args.stats_only and args.out:
+        raise ParameterError("ridelab simulate", "--stats-only", "not combined with --out "
+                             "(a CSV needs the time series)", True)
+    interrupted = None
+    try:
+        result = simulate(closed, duration_s=args.duration, dt_s=args.dt, seeds=seeds,
+                          signals=signals, noise=args.noise, keep=keep,
+                          initial=args.initial, burn_in_s=args.burn_in,
+                          progress=None if args.quiet else _say)
+    except SimulationInterrupted as exc:
+        result, interrupted = exc.result, exc
+        _say(f"ridelab: interrupted: {exc}; keeping the {result.n_seeds} finished seed(s)")
+    if args.out and result.n_seeds:
         result.to_csv(args.out)
         _say(f"wrote {args.out}")
     rms = result.rms()
-    out = {"controller": args.controller, "seeds": seeds, "duration_s": args.duration,
-           "dt_s": args.dt, "out": args.out,
+    out = {"controller": args.controller, "seeds": [int(s) for s in result.seeds],
+           "requested_seeds": seeds, "interrupted": interrupted is not None,
+           "duration_s": args.duration, "dt_s": args.dt, "out": args.out,
            "rms": {k: [float(x) for x in v] for k, v in rms.items()}}
     _emit(out, args.json, "\n".join(f"{k:22s} " + " ".join(f"{x:.5g}" for x in v)
                                     for k, v in rms.items()))
-    return 0
+    return EXIT_INTERRUPTED if interrupted is not None else 0
 
 
 def cmd_reproduce(args) -> int:
@@ -298,6 +311,13 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--signals", help="comma-separated signal names (default: all)")
     m.add_argument("--noise", choices=["exact", "zoh"], default="exact",
                    help="noise discretisation (default exact)")
+    m.add_argument("--initial", choices=["stationary", "zero"], default="stationary",
+                   help="initial state: drawn from the stationary distribution (default) or 0")
+    m.add_argument("--burn-in", type=float, default=None, metavar="S",
+                   help="seconds simulated and discarded first (default: 20 s with the exact "
+                        "delay, else 0)")
+    m.add_argument("--stats-only", action="store_true",
+                   help="keep only per-seed RMS and mean (bounded memory for many long runs)")
     m.add_argument("--out", metavar="FILE.csv", help="write the time series to CSV")
     m.add_argument("--quiet", action="store_true", help="no progress messages")
     m.add_argument("--json", action="store_true")

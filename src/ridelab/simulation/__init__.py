@@ -2,8 +2,8 @@
 
 from .discretize import (DiscreteStateSpace, covariance_factor, discretize, van_loan_covariance,
                          zoh_matrices)
-from .engine import SimulationProgress, simulate
+from .engine import SimulationInterrupted, SimulationProgress, simulate
 from .results import SimulationResult
 
-__all__ = ["DiscreteStateSpace", "discretize", "zoh_matrices", "van_loan_covariance",
+__all__ = ["SimulationInterrupted", "DiscreteStateSpace", "discretize", "zoh_matrices", "van_loan_covariance",
            "covariance_factor", "simulate", "SimulationProgress", "SimulationResult"]

@@ -71,6 +71,11 @@ _OWNER = "simulate"
 # ---------------------------------------------------------------------------------------------
 # Validation
 # ---------------------------------------------------------------------------------------------
+#: Seeds simulated together when ``batch_size`` is not given (bounds memory: a batch holds
+#: (batch, n_states) arrays plus its slice of the kept series).
+DEFAULT_BATCH = 1024
+
+
 def _positive_float(field: str, value: Any, unit: str = "s") -> float:
     expected = f"a finite number > 0 [{unit}]"
     if isinstance(value, bool):
@@ -359,7 +364,7 @@ def simulate(system: NamedStateSpace, duration_s: float = 100.0, dt_s: float = 0
     keep = _choice("keep", keep, KEEP_MODES)
     seed_arr = _seeds(seeds)
     if batch_size is None:
-        batch = min(len(seed_arr), 1024)
+        batch = min(len(seed_arr), DEFAULT_BATCH)
     elif isinstance(batch_size, Integral) and not isinstance(batch_size, bool) and batch_size > 0:
         batch = int(batch_size)
     else:
@@ -417,11 +422,17 @@ def simulate(system: NamedStateSpace, duration_s: float = 100.0, dt_s: float = 0
             last[0] = now_s
             progress(SimulationProgress(done[0], total))
 
-    for lo in range(0, n_seeds, batch):
-        hi = min(lo + batch, n_seeds)
-        _run_batch(plan, seed_arr[lo:hi], n_burn, n_steps,
-                   None if series is None else series[lo:hi], sums[lo:hi], squares[lo:hi],
-                   report)
+    completed = 0
+    interrupted = False
+    try:
+        for lo in range(0, n_seeds, batch):
+            hi = min(lo + batch, n_seeds)
+            _run_batch(plan, seed_arr[lo:hi], n_burn, n_steps,
+                       None if series is None else series[lo:hi], sums[lo:hi], squares[lo:hi],
+                       report)
+            completed = hi
+    except KeyboardInterrupt:
+        interrupted = True
 
     meta: dict[str, Any] = {
         "ridelab_version": __version__, "dt_s": dt, "duration_s": duration,
@@ -435,10 +446,24 @@ def simulate(system: NamedStateSpace, duration_s: float = 100.0, dt_s: float = 0
     params = system.meta.get("parameters")
     if params is not None:
         meta["parameters"] = params.to_dict() if hasattr(params, "to_dict") else params
-    return SimulationResult(time_s=np.arange(n_steps) * dt, signal_names=tuple(names),
-                            seeds=seed_arr, series=series, means=sums / n_steps,
-                            mean_squares=squares / n_steps, metadata=meta)
+    k = completed
+    result = SimulationResult(time_s=np.arange(n_steps) * dt, signal_names=tuple(names),
+                              seeds=seed_arr[:k], series=None if series is None else series[:k],
+                              means=sums[:k] / n_steps, mean_squares=squares[:k] / n_steps,
+                              metadata=meta)
+    if interrupted:
+        raise SimulationInterrupted(result, n_seeds)
+    return result
 
 
-__all__ = ["simulate", "SimulationProgress", "NOISE_METHODS", "INITIAL_STATES", "KEEP_MODES", "MAX_SUBSTEPS",
+class SimulationInterrupted(KeyboardInterrupt):
+    """Ctrl-C during :func:`simulate`: ``.result`` holds the seeds whose batches finished."""
+
+    def __init__(self, result: SimulationResult, n_requested: int):
+        self.result = result
+        self.n_requested = n_requested
+        super().__init__(f"simulation interrupted after {result.n_seeds} of {n_requested} seeds")
+
+
+__all__ = ["simulate", "SimulationInterrupted", "SimulationProgress", "NOISE_METHODS", "INITIAL_STATES", "KEEP_MODES", "MAX_SUBSTEPS",
            "DELAY_RTOL", "EXACT_DELAY_BURN_IN_S"]
