@@ -69,8 +69,10 @@ class SageHusaEngine(FilterEngine):
         return self.r if self.estimate_mean else None
 
     def _adapt(self, e, HPH, mask, e_raw):
-        b, k = self.b, self.k
+        b, k = self.b, self.k                                        # b: scalar or (n_seeds,)
         d = (1.0 - b) / (1.0 - b ** (k + 1))                       # d_k (after eq 88)
+        if np.ndim(d):
+            d = np.asarray(d)[:, None]
         if self.structure == "diagonal":
             Rd = np.diagonal(self.R, axis1=1, axis2=2)
             cand = (1 - d) * Rd + d * (e * e - np.diagonal(HPH, axis1=1, axis2=2))  # eq (88)
@@ -84,7 +86,8 @@ class SageHusaEngine(FilterEngine):
             self.R[:, idx, idx] = new
         else:
             mm = mask[:, :, None] & mask[:, None, :]
-            cand = (1 - d) * self.R + d * (e[:, :, None] * e[:, None, :] - HPH)      # eq (88)
+            d3 = d[:, :, None] if np.ndim(d) else d
+            cand = (1 - d3) * self.R + d3 * (e[:, :, None] * e[:, None, :] - HPH)    # eq (88)
             cand = np.where(mm, cand, self.R)
             cand = 0.5 * (cand + cand.transpose(0, 2, 1))
             Dinv = 1.0 / self.scale
@@ -138,10 +141,19 @@ class SageHusaFilter(KalmanFilter):
                                  self.structure)
         _as_float("SageHusaFilter", "floor_ratio", self.floor_ratio)
 
-    def start(self, model: EstimationModel, n_seeds: int) -> SageHusaEngine:
+    def start(self, model: EstimationModel, n_seeds: int,
+              forgetting_per_seed: np.ndarray | None = None) -> SageHusaEngine:
+        """Engine for n_seeds rows; ``forgetting_per_seed`` (n_seeds,) overrides b per row
+        (used by the forgetting-factor search to batch all b values together)."""
+        b = float(self.forgetting)
+        if forgetting_per_seed is not None:
+            b = np.asarray(forgetting_per_seed, float).reshape(n_seeds)
+            if not np.all((b > 0) & (b < 1)):
+                raise ParameterError("SageHusaFilter.start", "forgetting_per_seed",
+                                     "numbers b with 0 < b < 1", b)
         return SageHusaEngine(model, n_seeds, self._R0(model), self.x0, self.P0,
                               self.gate_sigma, self.joseph, None, False,
-                              forgetting=float(self.forgetting),
+                              forgetting=b,
                               estimate_mean=self.estimate_mean, structure=self.structure,
                               floor_ratio=float(self.floor_ratio))
 

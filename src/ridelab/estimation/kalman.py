@@ -348,21 +348,25 @@ class KalmanFilter:
         """Filter measurements Z (n_seeds, n_steps, p) (NaN = missing) with held forces
         U (n_seeds, n_steps, m) (U[:, k] is u[k-1]; None in the closed-loop form)."""
         Z, U = _check_z(model, Z, U)
-        s, N, p = Z.shape
-        eng = self.start(model, s)
-        X = np.empty((s, N, model.n_states))
-        E = np.empty((s, N, p))
-        Rt = np.empty((s, N, p)) if keep_R else None
-        for k in range(N):
-            X[:, k] = eng.step(Z[:, k], None if U is None else U[:, k])
-            E[:, k] = eng.last_innovation
-            if keep_R:
-                Rt[:, k] = eng.R_diagonal()
-        info = {"filter": self.name, "freeze_step": eng.freeze_step,
-                "shared_covariance_at_end": eng.shared}
-        info.update(getattr(eng, "info", lambda: {})())
-        return FilterResult(X, E, eng.rejections, eng.missing, eng.guard_count,
-                            Rt if keep_R else np.empty((s, 0, p)), info)
+        return run_engine(self.start(model, Z.shape[0]), Z, U, keep_R, self.name)
 
 
-__all__ = ["KalmanFilter", "FilterEngine", "FilterResult", "steady_state_gain", "JOSEPH_FORMS"]
+def run_engine(eng: FilterEngine, Z: np.ndarray, U: np.ndarray | None = None,
+               keep_R: bool = False, name: str = "filter") -> FilterResult:
+    """Run a started engine over a record Z (n_seeds, n_steps, p)."""
+    s, N, p = Z.shape
+    X = np.empty((s, N, eng.model.n_states))
+    E = np.empty((s, N, p))
+    Rt = np.empty((s, N, p)) if keep_R else np.empty((s, 0, p))
+    for k in range(N):
+        X[:, k] = eng.step(Z[:, k], None if U is None else U[:, k])
+        E[:, k] = eng.last_innovation
+        if keep_R:
+            Rt[:, k] = eng.R_diagonal()
+    info = {"filter": name, "freeze_step": eng.freeze_step,
+            "shared_covariance_at_end": eng.shared}
+    info.update(getattr(eng, "info", lambda: {})())
+    return FilterResult(X, E, eng.rejections, eng.missing, eng.guard_count, Rt, info)
+
+
+__all__ = ["KalmanFilter", "run_engine", "FilterEngine", "FilterResult", "steady_state_gain", "JOSEPH_FORMS"]

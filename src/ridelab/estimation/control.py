@@ -1,0 +1,137 @@
+"""Control from the estimate (the paper's Figure 1): u[k] = K xhat[k|k], sampled at dt.
+
+Discrete loop at dt (default 0.01 s), ZOH on u, per step k::
+
+    z[k]      = C_y x[k] + D_yu u[k-1] + v[k]        sampled at t_k^-, while u[k-1] acts
+    xhat[k|k] = filter(z[k], u[k-1])                  KF or AKF on the input-form model
+    u[k]      = K xhat[k|k]                           held over [t_k, t_k+1)
+    y[k]      = C x[k] + D u[k]                       Table 4 signals over that interval
+    x[k+1]    = Phi x[k] + Gamma_u u[k] + xi[k],  xi ~ N(0, Qd)   (exact, Van Loan)
+
+Modes: "passive" (u = 0), "full_state" (u[k] = K x[k], the same sampled loop with the true
+state), "kf", "akf". All modes of one seed share the same road (process) noise and sensor
+noise, so their differences are paired. The start x[0] ~ N(0, P) with P the stationary
+covariance of the sampled full-state loop; the first ``burn_in_s`` are discarded.
+
+Random numbers: seed s draws the start and the process noise from ``Generator(PCG64(s))``
+and the sensor noise from the scenario's stream ``PCG64([s, 1])``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..analysis import stationary_rms
+from ..controllers.base import Passive, StateFeedback
+from ..errors import ParameterError
+from ..models import signals as S
+from ..simulation.discretize import covariance_factor
+from .adaptive import SageHusaFilter
+from .kalman import KalmanFilter
+from .model import input_model
+from .scenarios import Scenario, scenario as get_scenario
+
+MODES = ("passive", "full_state", "kf", "akf")
+
+
+def simulate_estimate_feedback(plant, controller: StateFeedback, modes: Sequence[str] = MODES,
+                               scenario: str | Scenario = "nominal", seeds=3,
+                               duration_s: float = 30.0, burn_in_s: float = 5.0,
+                               sensor_noise="realistic", dt_s: float = 0.01,
+                               forgetting: float = 0.98, gate_sigma: float | None = None,
+                               signals: Sequence[str] = S.TABLE4_INDICES) -> dict[str, Any]:
+    """Table 4 RMS of the sampled loop for each mode, per seed and mean/std over seeds,
+    beside the continuous-time stationary RMS of full-state feedback and of the passive car."""
+    if not isinstance(controller, StateFeedback):
+        raise ParameterError("simulate_estimate_feedback", "controller",
+                             "a StateFeedback (e.g. L2GainDesign().design(plant))",
+                             type(controller).__name__)
+    for m in modes:
+        if m not in MODES:
+            raise ParameterError("simulate_estimate_feedback", "modes", f"names among {MODES}", m)
+    sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
+    if any(f.kind == "stuck" for f in sc.faults):
+        raise ParameterError("simulate_estimate_feedback", "scenario",
+                             "a scenario without 'stuck' faults (the stuck value depends on "
+                             "the loop's own response)", sc.name)
+    seeds = [int(s) for s in (range(seeds) if isinstance(seeds, int) else seeds)]
+    model = input_model(plant, dt_s, sensor_noise)
+    K = np.asarray(controller.K, float)
+    N = int(round(duration_s / dt_s))
+    nb = int(round(burn_in_s / dt_s))
+    T = nb + N
+    ns, n, p = len(seeds), model.n_states, model.n_measurements
+    Phi, Gam = model.Phi, model.Gamma_u
+    Pss = sla.solve_discrete_lyapunov(Phi + Gam @ K, model.Qd)
+    L0, Lq = covariance_factor(0.5 * (Pss + Pss.T)), covariance_factor(model.Qd)
+    x0 = np.empty((ns, n))
+    W = np.empty((ns, T, n))
+    for i, s in enumerate(seeds):
+        g = np.random.Generator(np.random.PCG64(s))
+        x0[i] = L0 @ g.standard_normal(L0.shape[1])
+        W[i] = g.standard_normal((T, Lq.shape[1])) @ Lq.T
+    sigma = np.sqrt(np.diag(model.R))
+    V = sc.measurements(np.zeros((ns, T, p)), sigma, seeds)       # noise + NaN + spikes
+    fmodel = model.with_R(sc.assumed_R(model.R))
+    C, D = model.output_rows(list(signals))
+    iy = [model.output_names.index(sname) for sname in S.MEASUREMENTS]
+    out: dict[str, Any] = {"scenario": sc.name, "seeds": seeds, "duration_s": duration_s,
+                           "burn_in_s": nb * dt_s, "dt_s": dt_s,
+                           "sensor_noise": model.meta["sensor_grade"], "modes": {}}
+    for mode in modes:
+        x = x0.copy()
+        u_prev = np.zeros((ns, K.shape[0]))
+        eng = None
+        if mode in ("kf", "akf"):
+            f = (KalmanFilter(gate_sigma=gate_sigma) if mode == "kf"
+                 else SageHusaFilter(forgetting=forgetting, gate_sigma=gate_sigma))
+            eng = f.start(fmodel, ns)
+            P0 = np.broadcast_to(Pss, eng.P.shape).copy()
+            eng.P = P0
+        sq = np.zeros((ns, len(signals)))
+        est_err = np.zeros((ns, n))
+        for k in range(T):
+            if mode == "passive":
+                u = np.zeros_like(u_prev)
+            elif mode == "full_state":
+                u = x @ K.T
+            else:
+                z = x @ model.H.T + u_prev @ model.D_u.T + V[:, k]
+                xh = eng.step(z, u_prev)
+                u = xh @ K.T
+                if k >= nb:
+                    est_err += np.abs(xh - x)
+            if k >= nb:
+                y = x @ C.T + u @ D.T
+                sq += y * y
+            x = x @ Phi.T + u @ Gam.T + W[:, k]
+            u_prev = u
+        rms = np.sqrt(sq / N)
+        out["modes"][mode] = {
+            "rms": {sname: {"mean": float(rms[:, j].mean()),
+                            "std": float(rms[:, j].std(ddof=1)) if ns > 1 else 0.0,
+                            "per_seed": [float(v) for v in rms[:, j]]}
+                    for j, sname in enumerate(signals)},
+            "finite": bool(np.all(np.isfinite(rms)))}
+        if eng is not None:
+            out["modes"][mode]["mean_abs_state_error"] = dict(zip(
+                model.state_names, (est_err / N).mean(axis=0).tolist()))
+            out["modes"][mode]["guard_count"] = int(eng.guard_count.sum())
+            out["modes"][mode]["rejections"] = int(eng.rejections.sum())
+    sig = list(signals)
+    out["continuous_full_state_rms"] = _stationary(controller.closed_loop(plant), sig)
+    out["continuous_passive_rms"] = _stationary(Passive().closed_loop(plant), sig)
+    return out
+
+
+def _stationary(system, signals) -> dict[str, float]:
+    r = stationary_rms(system, signals)
+    if isinstance(r, dict):
+        return {k: float(v) for k, v in r.items()}
+    return dict(zip(signals, (float(v) for v in np.ravel(r))))
+
+
+__all__ = ["simulate_estimate_feedback", "MODES"]
