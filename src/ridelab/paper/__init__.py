@@ -3,6 +3,6 @@
 This layer imports the public library; nothing in the library imports it.
 """
 
-from .reference import PaperValue, reference_data, table4
+from .reference import PaperValue, paper_numbers, reference_data, table4
 
-__all__ = ["PaperValue", "reference_data", "table4"]
+__all__ = ["PaperValue", "paper_numbers", "reference_data", "table4"]

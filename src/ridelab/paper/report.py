@@ -1,8 +1,15 @@
-"""``ridelab reproduce``: the paper's tables beside ridelab's, and where they differ.
+"""``ridelab reproduce``: the paper's tables and figures beside ridelab's, and where they differ.
 
-The report folder holds ``report.md``, ``summary.json`` (every paper number as an entry with
-paper, ridelab, unit, ratio, verdict) and ``tables/*.csv``. Stages run in order; each records
-its wall time, and a failed or interrupted stage leaves the earlier stages' files written.
+The report folder holds ``report.md``, ``report.html`` (self-contained: figures embedded as
+base64 PNG, no script, no external resource), ``figures/*.png``, ``tables/*.csv`` and
+``summary.json`` (every paper number of :func:`ridelab.paper.reference.paper_numbers` as an
+entry with paper, ridelab, unit, ratio, verdict; a number no stage computed has
+``ridelab: null`` and verdict "not computed").
+
+Stages (:data:`STAGES`, in :mod:`ridelab.paper.stages`) run in order; each records its wall
+time and status. After every stage all files are rewritten, so an interrupted (Ctrl-C) or
+failed stage leaves the earlier stages' results written; a failed stage is reported with its
+error and the run goes on with the stages that do not need it.
 """
 
 from __future__ import annotations
@@ -10,192 +17,193 @@ from __future__ import annotations
 import json
 import os
 import time
+import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-import pandas as pd
-
 from .._version import __version__
-from ..analysis import stationary_rms
-from ..analysis.statistics import mean_standard_error, rms_standard_error
-from ..analysis.structure import structure_report
-from ..controllers import Passive
-from ..models import driver_seat_half_car
-from ..models.signals import SIGNAL_DESCRIPTIONS, TABLE4_INDICES, unit_of
 from ..params import Parameters, paper_parameters
-from .reference import reference_data, table4
-from .verdict import CLOSE_RTOL, N_SIGMA, entry, printed_half_unit
-
-#: What the report does not contain yet, and where it will come from.
-NOT_BUILT_YET = [
-    "Table 4, L2 driver-seat active and LQG columns (controllers: L2-gain and LQG designs)",
-    "gamma_min beside 13.686, actuator forces, powers and drive currents (controllers, energy)",
-    "the GA-tuned design as a fourth column (tuning)",
-    "Tables 5-7: forgetting-factor search and filter biases (estimation)",
-    "ISO 2631 weighted acceleration and comfort class, figures, HTML report (evaluation)",
-]
+from .document import Section, atomic_write, section_markdown
+from .html import render_html
+from .reference import paper_numbers
+from .verdict import CLOSE_RTOL, N_SIGMA, not_computed
 
 PAPER_DURATION_S = 100.0   # the paper's simulations: 100 s at 0.01 s (Figures 7-10, 13-16)
 PAPER_DT_S = 0.01
+#: Wall-time budgets stated in the report [s] (issue: --quick <= 30 s, full <= 3 min).
+BUDGET_S = {"quick": 30.0, "full": 180.0}
+TITLE = "ridelab reproduction of Yang et al. (2021)"
 
 
 @dataclass
 class Report:
+    """What the run has produced so far: entries, sections, stages, failures."""
+
     out_dir: Path
+    quick: bool = False
     entries: list = field(default_factory=list)
     sections: list = field(default_factory=list)
     stages: list = field(default_factory=list)
+    failures: list = field(default_factory=list)
+    not_built: list = field(default_factory=list)
+    started: float = field(default_factory=time.perf_counter)
+
+    # -- content ---------------------------------------------------------------------------
+    def add(self, e: dict) -> dict:
+        """Add an entry, replacing a "not computed" placeholder (or earlier value) of the key."""
+        for i, old in enumerate(self.entries):
+            if old["key"] == e["key"]:
+                self.entries[i] = e
+                return e
+        self.entries.append(e)
+        return e
+
+    def section(self, title: str) -> Section:
+        s = Section(title)
+        self.sections.append(s)
+        return s
+
+    def entry(self, key: str) -> dict | None:
+        return next((e for e in self.entries if e["key"] == key), None)
+
+    # -- output ----------------------------------------------------------------------------
+    def _fill_missing(self) -> None:
+        have = {e["key"] for e in self.entries}
+        for key, pv in paper_numbers().items():
+            if key not in have:
+                self.entries.append(not_computed(
+                    key, pv.value_si, pv.printed_unit, source=pv.source,
+                    note="no stage of this run computed it (see the report's stage list and "
+                         "'Not built yet')"))
+
+    def intro_markdown(self) -> str:
+        mode = "quick" if self.quick else "full"
+        total = sum(s["seconds"] for s in self.stages)
+        counts: dict[str, int] = {}
+        for e in self.entries:
+            counts[e["verdict"]] = counts.get(e["verdict"], 0) + 1
+        lines = [
+            f"ridelab {__version__}, {mode} run (budget {BUDGET_S[mode]:g} s on a 2-core "
+            f"machine; this run so far {total:.1f} s). "
+            + ("`--quick` uses the paper's rho instead of running the genetic algorithm."
+               if self.quick else "The full run includes the GA-tuned design where built."),
+            "",
+            f"Verdicts of the {len(self.entries)} entries of `summary.json`: "
+            + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())) + ". Rule: "
+            f"**reproduced** = |ridelab - paper| <= {N_SIGMA:g} x the statistical standard "
+            f"error of a {PAPER_DURATION_S:g} s record + half a printed digit; **close** = "
+            f"within {CLOSE_RTOL:.0%}; **differs** otherwise; **not computed** = ridelab has "
+            "no value (a stage not built yet, failed, or a measurement ridelab cannot have).",
+            "",
+            "Stages and their wall time:",
+            "",
+        ]
+        lines += [f"- {s['name']}: {s['seconds']:.2f} s ({s['status']})" for s in self.stages]
+        if self.failures:
+            lines += ["", "**Failed stages:**", ""]
+            lines += [f"- {f['stage']}: {f['error']}" for f in self.failures]
+        return "\n".join(lines)
+
+    def _not_built_section(self) -> Section:
+        s = Section("Not built yet")
+        items = self.not_built or ["nothing: every stage of this version ran"]
+        s.text("These parts of the paper are not reproduced by this run:\n\n"
+               + "\n".join(f"- {i}" for i in items))
+        return s
 
     def write(self) -> None:
-        """Write what exists so far (called after every stage: nothing is lost)."""
+        """Write everything that exists so far (called after every stage)."""
         self.out_dir.mkdir(parents=True, exist_ok=True)
-        summary = {"ridelab_version": __version__, "stages": self.stages,
+        self._fill_missing()
+        summary = {"ridelab_version": __version__, "mode": "quick" if self.quick else "full",
+                   "budget_s": BUDGET_S["quick" if self.quick else "full"],
+                   "stages": self.stages, "failures": self.failures,
+                   "not_built": self.not_built,
                    "verdict_rule": (f"reproduced: |ridelab - paper| <= {N_SIGMA:g} x statistical "
                                     f"standard error of a {PAPER_DURATION_S:g} s record + half a "
                                     f"printed digit; close: within {CLOSE_RTOL:.0%}; "
-                                    "differs: otherwise"),
+                                    "differs: otherwise; not computed: ridelab is null"),
                    "entries": self.entries}
-        _atomic_write(self.out_dir / "summary.json", json.dumps(summary, indent=2))
-        lines = ["# ridelab reproduction of Yang et al. (2021)", "",
-                 f"ridelab {__version__}. Stages and their wall time:", ""]
-        lines += [f"- {s['name']}: {s['seconds']:.2f} s ({s['status']})" for s in self.stages]
-        lines += [""]
-        for title, body in self.sections:
-            lines += [f"## {title}", "", body.rstrip(), ""]
-        lines += ["## Not built yet", "",
-                  "These parts of the paper are not reproduced by this version of ridelab:", ""]
-        lines += [f"- {item}" for item in NOT_BUILT_YET] + [""]
-        _atomic_write(self.out_dir / "report.md", "\n".join(lines))
+        atomic_write(self.out_dir / "summary.json",
+                     json.dumps(summary, indent=2, default=_json_default, allow_nan=False))
+        sections = self.sections + [self._not_built_section()]
+        md = [f"# {TITLE}", "", self.intro_markdown(), ""]
+        md += [section_markdown(s) for s in sections]
+        atomic_write(self.out_dir / "report.md", "\n".join(md))
+        atomic_write(self.out_dir / "report.html",
+                     render_html(TITLE, self.intro_markdown(), sections, self.out_dir))
 
 
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+def _json_default(o):
+    import numpy as np
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    return str(o)
 
 
-def _markdown_table(df: pd.DataFrame) -> str:
-    cols = list(df.columns)
-    out = ["| " + " | ".join(str(c) for c in cols) + " |",
-           "|" + "|".join("---" for _ in cols) + "|"]
-    for _, row in df.iterrows():
-        cells = []
-        for c in cols:
-            v = row[c]
-            cells.append(f"{v:.4g}" if isinstance(v, float) else str(v))
-        out.append("| " + " | ".join(cells) + " |")
-    return "\n".join(out)
-
-
-def stage_passive(params: Parameters, report: Report) -> None:
-    plant = driver_seat_half_car(params)
-    closed = Passive().closed_loop(plant)
-    rms = stationary_rms(closed, TABLE4_INDICES)
-    se = rms_standard_error(closed, TABLE4_INDICES, PAPER_DURATION_S, PAPER_DT_S)
-    exact = stationary_rms(Passive().closed_loop(driver_seat_half_car(params, "exact")),
-                           TABLE4_INDICES)
-    paper = table4("passive", "rms")
-    rows = []
-    for key in TABLE4_INDICES:
-        pv = paper[key]
-        rounding = printed_half_unit(pv.printed) * (pv.value_si / pv.printed)
-        e = entry(f"table4.passive.rms.{key}", pv.value_si, rms[key], unit_of(key), se=se[key],
-                  rounding=rounding, source=pv.source)
-        report.entries.append(e)
-        rows.append({"index": key, "description": SIGNAL_DESCRIPTIONS[key],
-                     "unit": unit_of(key), "paper": pv.value_si, "ridelab_pade": rms[key],
-                     "ratio": rms[key] / pv.value_si, "se_100s": se[key],
-                     "verdict": e["verdict"], "ridelab_exact_delay": exact[key]})
-    # Table 4 means: a zero-mean linear model driven by zero-mean noise has mean 0.
-    paper_mean = table4("passive", "mean")
-    se_mean = mean_standard_error(closed, TABLE4_INDICES, PAPER_DURATION_S, PAPER_DT_S)
-    for key in TABLE4_INDICES:
-        pv = paper_mean[key]
-        report.entries.append(entry(
-            f"table4.passive.mean.{key}", pv.value_si, 0.0, unit_of(key), se=se_mean[key],
-            rounding=printed_half_unit(pv.printed) * (pv.value_si / pv.printed),
-            source=pv.source,
-            note="the stationary mean of a linear model driven by zero-mean noise is exactly 0; "
-                 "the paper's |mean| of one 100 s record is judged against the standard error "
-                 "of such a record's time average"))
-    df = pd.DataFrame(rows)
-    (report.out_dir / "tables").mkdir(parents=True, exist_ok=True)
-    df.to_csv(report.out_dir / "tables" / "table4_passive.csv", index=False)
-    n_rep = int((df["verdict"] == "reproduced").sum())
-    body = (
-        "Stationary RMS by the Lyapunov equation on the 22-state minimal model (Padé rear "
-        "delay, as the paper), class B road (Gd(n0) = 64e-6 m^3 geometric mean), 20 m/s, "
-        "unit-intensity road noise. `se_100s` is the statistical standard error of an RMS "
-        "estimated from one 100 s record at 0.01 s, the paper's simulation length. "
-        "`ridelab_exact_delay` replaces the Padé approximation with the exact rear delay.\n\n"
-        + _markdown_table(df.drop(columns=["description"])) + "\n\n"
-        f"{n_rep} of 12 passive RMS values reproduce within the paper's own sampling error; "
-        "all 12 are within "
-        f"{100 * (df['ratio'] - 1).abs().max():.0f} % (largest: "
-        f"{df.loc[(df['ratio'] - 1).abs().idxmax(), 'index']}). The residual is systematic, not "
-        "sampling noise: the paper's model or conventions differ from its printed equations "
-        "somewhere we could not identify (the printed matrices are garbled).")
-    report.sections.append(("Table 4, passive column", body))
-
-
-def stage_structure(params: Parameters, report: Report) -> None:
-    rep = structure_report(params)
-    ref = reference_data()["structure"]
-    rows = []
-    for form, r in rep.items():
-        d = r.to_dict()
-        rows.append({"form": form, "states": d["n_states"], "ctrb_u": d["ctrb_u"],
-                     "ctrb_w": d["ctrb_w"], "obsv": d["obsv"], "hidden_modes": d["hidden_modes"]})
-    pf = rep["paper_form"]
-    report.entries.append(entry("structure.obsv_rank", float(ref["obsv_rank_paper"]),
-                                float(pf.obsv), "1", source=ref["source"],
-                                note="observability from the 6 measurements, paper's 24-state form"))
-    report.entries.append(entry("structure.ctrb_rank_road", float(ref["ctrb_rank_paper"]),
-                                float(pf.ctrb_w), "1", source=ref["source"],
-                                note="controllability from the road noise, paper's 24-state form"))
-    df = pd.DataFrame(rows)
-    df.to_csv(report.out_dir / "tables" / "structure.csv", index=False)
-    body = (
-        f"Modal (PBH) tests on a balanced model, tolerance {pf.tol:g} (see "
-        "`ridelab.analysis.structure`).\n\n" + _markdown_table(df) + "\n\n"
-        f"The paper claims rank(M) = {ref['obsv_rank_paper']} (observability) and rank(S) = "
-        f"{ref['ctrb_rank_paper']} (controllability from the road noise). "
-        + pf.explanation + " Beyond the hidden pair: the actuators cannot reach the four road "
-        "and Padé states (18 of 22), and one of the two road-filter modes at -2 pi f0 is "
-        "unreachable from the single road noise: front and rear filters are identical "
-        "first-order lags, and a scalar input cannot drive two independent modes with the same "
-        "eigenvalue (21 of 22).")
-    report.sections.append(("Structure: controllability, observability, hidden modes", body))
-
-
-STAGES: list[tuple[str, Callable[[Parameters, Report], None]]] = [
-    ("passive Table 4", stage_passive),
-    ("structure", stage_structure),
-]
+def _clean_nan(report: Report) -> None:
+    """JSON has no NaN: a non-finite ridelab value becomes null / not computed."""
+    import math
+    for e in report.entries:
+        for k in ("ridelab", "ratio", "statistical_se", "rounding", "paper"):
+            v = e.get(k)
+            if isinstance(v, float) and not math.isfinite(v):
+                e[k] = None
+                if k == "ridelab":
+                    e["verdict"] = "not computed"
 
 
 def reproduce(out_dir: str | os.PathLike = "ridelab-report", quick: bool = False,
               params: Parameters | None = None,
               progress: Callable[[str], None] | None = None) -> Report:
-    """Run every built stage on the packaged defaults and write the report folder."""
+    """Run every stage on the packaged defaults (or ``params``) and write the report folder.
+
+    ``quick``: the paper's rho instead of the GA, fewer estimation seeds (budget 30 s; the
+    full run's budget is 3 minutes). ``progress``: called with one-line messages (the CLI
+    prints them on stderr). Returns the :class:`Report` (``.entries``, ``.stages``,
+    ``.out_dir``). A KeyboardInterrupt is re-raised after the files are written.
+    """
+    from .stages import STAGES, Context
+
     params = paper_parameters() if params is None else params
-    report = Report(Path(out_dir))
-    report.out_dir.mkdir(parents=True, exist_ok=True)
-    (report.out_dir / "tables").mkdir(exist_ok=True)
-    for name, fn in STAGES:
-        if progress:
-            progress(f"stage '{name}' ...")
+    report = Report(Path(out_dir), quick=bool(quick))
+    for sub in ("tables", "figures"):
+        (report.out_dir / sub).mkdir(parents=True, exist_ok=True)
+    ctx = Context(params=params, quick=bool(quick), out_dir=report.out_dir)
+    mode = "quick" if quick else "full"
+    say = progress or (lambda msg: None)
+    say(f"ridelab reproduce ({mode}, budget {BUDGET_S[mode]:g} s) -> {report.out_dir}")
+    for i, (name, fn) in enumerate(STAGES, start=1):
+        say(f"[{i}/{len(STAGES)}] stage '{name}' ...")
         t0 = time.perf_counter()
         try:
-            fn(params, report)
+            fn(ctx, report)
             status = "done"
         except KeyboardInterrupt:
             report.stages.append({"name": name, "seconds": time.perf_counter() - t0,
                                   "status": "interrupted"})
+            report.failures.append({"stage": name, "error": "interrupted (KeyboardInterrupt)"})
             report.write()
             raise
-        report.stages.append({"name": name, "seconds": time.perf_counter() - t0,
-                              "status": status})
+        except Exception as err:  # noqa: BLE001 - a failed stage is reported, the run goes on
+            status = "failed"
+            msg = f"{type(err).__name__}: {err}"
+            report.failures.append({"stage": name, "error": msg,
+                                    "traceback": traceback.format_exc(limit=6)})
+            report.section(f"Stage failed: {name}").text(
+                f"This stage raised `{msg}`. Its numbers are 'not computed' in "
+                "`summary.json`; later stages that need its results fail or skip.")
+        dt = time.perf_counter() - t0
+        report.stages.append({"name": name, "seconds": dt, "status": status})
+        _clean_nan(report)
         report.write()
+        say(f"[{i}/{len(STAGES)}] stage '{name}' {status} in {dt:.2f} s")
+    total = time.perf_counter() - report.started
+    say(f"report written to {report.out_dir} in {total:.1f} s")
     return report
+
+
+__all__ = ["Report", "reproduce", "PAPER_DURATION_S", "PAPER_DT_S", "BUDGET_S"]

@@ -48,3 +48,14 @@ def entry(key: str, paper: float, ours: float, unit: str, *, se: float = 0.0,
     if note:
         out["note"] = note
     return out
+
+
+def not_computed(key: str, paper: float, unit: str, *, source: str = "",
+                 note: str = "") -> dict:
+    """The entry of a paper number ridelab did not compute (ridelab and ratio are null)."""
+    out = {"key": key, "paper": paper, "ridelab": None, "unit": unit, "ratio": None,
+           "verdict": "not computed", "statistical_se": None, "rounding": None,
+           "source": source}
+    if note:
+        out["note"] = note
+    return out

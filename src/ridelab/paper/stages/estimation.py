@@ -1,0 +1,109 @@
+"""Tables 5-7 (forgetting-factor search, filter biases) from ``ridelab.estimation``.
+
+Until the estimation issue provides a report entry point, every number of Tables 5-7 stays in
+``summary.json`` with ``ridelab: null`` and verdict "not computed", and the report says so.
+The hook calls ``ridelab.estimation.tables_for_report(params, quick=..., rng=...)`` when it
+exists; it must return a mapping with
+
+* ``"table5"``: {"b": [...], "J": [...], "J_sd": [...] (optional)};
+* ``"table6"``: {signal: {"observed"|"kf"|"akf": {"mean": v, "max": v}}} [SI];
+* ``"table7"``: {signal: {"kf"|"akf": {"mean": v, "max": v}}} [SI];
+* optionally ``"seeds"`` (int) and ``"notes"`` (str).
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+
+import pandas as pd
+
+from ..reference import reference_data
+from ..verdict import entry
+from .common import display, write_csv
+
+ESTIMATION_SEED = 2021
+
+
+def _provider():
+    if importlib.util.find_spec("ridelab.estimation") is None:
+        return None
+    try:
+        mod = importlib.import_module("ridelab.estimation")
+    except ImportError:
+        return None
+    return getattr(mod, "tables_for_report", None)
+
+
+def stage_estimation(ctx, report) -> None:
+    s = report.section("Tables 5-7: forgetting factor and filter biases")
+    provider = _provider()
+    if provider is None:
+        msg = ("Tables 5-7 (estimation issue): `ridelab.estimation` does not provide "
+               "`tables_for_report` yet; their 76 numbers are 'not computed' in summary.json "
+               "(hook: ridelab.paper.stages.estimation)")
+        report.not_built.append(msg)
+        s.text("**Not built yet:** " + msg + ".")
+        return
+    data = provider(ctx.params, quick=ctx.quick, rng=ESTIMATION_SEED)
+    ref = reference_data()
+    t5 = ref["table5"]
+    got = data["table5"]
+    J_by_b = {round(float(b), 2): float(j) for b, j in zip(got["b"], got["J"])}
+    rows5 = []
+    for b, pj in zip(t5["b"], t5["J"]):
+        ours = J_by_b.get(round(b, 2), float("nan"))
+        e = report.add(entry(f"table5.J.b{b:.2f}", float(pj), ours, "1", rounding=0.005,
+                             source=t5["source"] + f", b = {b:.2f}"))
+        rows5.append({"b": b, "paper J": pj, "ridelab J": ours, "verdict": e["verdict"]})
+    if J_by_b:
+        best = min(J_by_b, key=J_by_b.get)
+        report.add(entry("table5.best_b", float(t5["best_b"]), float(best), "1",
+                         rounding=0.005, source=t5["source"]))
+    df5 = pd.DataFrame(rows5)
+    write_csv(df5, ctx.out_dir, "table5.csv")
+    s.table(df5, "Table 5: forgetting-factor search")
+    biases = {"labels": [], "values": {"observed": [], "kf": [], "akf": []}}
+    for tab in ("table6", "table7"):
+        t = ref[tab]
+        rows = []
+        for key, row in t["rows"].items():
+            f, u = display(key)
+            r = {"index": key, "unit": u}
+            for col in t["columns"]:
+                for stat in ("mean", "max"):
+                    paper = float(row[stat][col]) * float(row["si_factor"])
+                    ours = float(data[tab].get(key, {}).get(col, {}).get(stat, float("nan")))
+                    e = report.add(entry(f"{tab}.{key}.{col}.{stat}", paper, ours,
+                                         unit_of_key(key), source=t["source"] +
+                                         f"; {col}, {stat}"))
+                    r[f"{col} {stat} paper"] = paper * f
+                    r[f"{col} {stat} ridelab"] = ours * f
+                    r[f"{col} {stat} verdict"] = e["verdict"]
+            rows.append(r)
+            biases["labels"].append(key)
+            for col in ("observed", "kf", "akf"):
+                biases["values"][col].append(
+                    float(data[tab].get(key, {}).get(col, {}).get("mean", float("nan"))))
+        df = pd.DataFrame(rows)
+        write_csv(df, ctx.out_dir, f"{tab}.csv")
+        s.table(df, f"{tab.capitalize()}: bias of the estimate")
+    tt = ref["table7_text"]
+    for key, pct in tt["decrease_percent"].items():
+        kf = data["table7"].get(key, {}).get("kf", {}).get("mean", float("nan"))
+        akf = data["table7"].get(key, {}).get("akf", {}).get("mean", float("nan"))
+        ours = (kf - akf) / kf * 100 if kf else float("nan")
+        report.add(entry(f"table7_text.decrease_percent.{key}", float(pct), float(ours), "%",
+                         rounding=0.05, source=tt["source"]))
+    ctx.facts["estimation"] = {"forgetting": {"b": list(J_by_b), "J": list(J_by_b.values()),
+                                              "J_sd": got.get("J_sd"),
+                                              "paper_J": [dict(zip(t5["b"], t5["J"])).get(b)
+                                                          for b in J_by_b]},
+                               "biases": biases}
+    if data.get("notes"):
+        s.text(str(data["notes"]))
+
+
+def unit_of_key(signal: str) -> str:
+    from ...models.signals import unit_of
+    return unit_of(signal)
