@@ -108,7 +108,8 @@ class Scenario:
                 elif f.kind == "dropout":
                     Z[i, lo:hi, ch] = np.nan
                 else:  # stuck
-                    Z[i, lo:hi, ch] = Z[i, lo, ch]
+                    for c in ch:
+                        Z[i, lo:hi, c] = Z[i, lo, c]
         return Z
 
 
