@@ -1,0 +1,117 @@
+"""Checkpoints and results of a tuning run: all-JSON, written atomically, no pickle.
+
+A run directory holds
+
+* ``checkpoint.json`` - rewritten after every generation: the GA's complete state (the
+  population in unit coordinates, every member's evaluation record, the NumPy bit
+  generator's state, the counts, the history so far) and the run's configuration;
+* ``result.json`` - the final result: best rho, its fitness and Table 4 indices, the full
+  history (every generation's best, the population's spread, the failed-design counts), the
+  seed, the configuration and the versions of ridelab, Python, NumPy and SciPy.
+
+Floats are written by Python's ``repr`` (shortest round-trip form), so a state read back is
+bit-identical to the state written and a resumed run continues exactly. Each write goes to a
+temporary file in the same directory, is flushed and fsync'ed, and replaces the target with
+``os.replace`` (atomic on POSIX and Windows): a killed process leaves either the previous or
+the new checkpoint, never a torn one.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from ..errors import DataError
+
+CHECKPOINT_FILE = "checkpoint.json"
+RESULT_FILE = "result.json"
+#: Format tag of the files (bump on incompatible change).
+FORMAT = "ridelab.tuning/1"
+
+
+def write_json_atomic(path: str | os.PathLike, obj: Any) -> Path:
+    """Write ``obj`` as JSON to ``path`` atomically (temp file + fsync + os.replace).
+    NaN and infinity are refused (the JSON would not be standard)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    text = json.dumps(obj, indent=1, allow_nan=False, sort_keys=False)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    try:                                   # make the rename durable (POSIX)
+        dfd = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(dfd)
+        finally:
+            os.close(dfd)
+    except OSError:
+        pass
+    return path
+
+
+def read_json(path: str | os.PathLike, what: str = "file") -> Any:
+    path = Path(path)
+    if not path.is_file():
+        raise DataError(f"no {what} at {path}")
+    try:
+        data = json.loads(path.read_text("utf-8"))
+    except ValueError as err:
+        raise DataError(f"the {what} {path} is not valid JSON: {err}") from None
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise DataError(f"the {what} {path} is not a ridelab tuning file (format "
+                        f"{FORMAT!r} expected, got {data.get('format') if isinstance(data, dict) else type(data).__name__!r})")
+    return data
+
+
+def versions() -> dict[str, str]:
+    """Versions of the software the run used."""
+    import numpy
+    import scipy
+
+    from .._version import __version__
+    out = {"ridelab": __version__, "python": sys.version.split()[0], "numpy": numpy.__version__,
+           "scipy": scipy.__version__, "platform": platform.platform()}
+    try:
+        import distributed
+        out["distributed"] = distributed.__version__
+    except ImportError:
+        pass
+    return out
+
+
+def save_checkpoint(directory: str | os.PathLike, state: dict[str, Any]) -> Path:
+    return write_json_atomic(Path(directory) / CHECKPOINT_FILE, {"format": FORMAT, **state})
+
+
+def load_checkpoint(directory: str | os.PathLike) -> dict[str, Any]:
+    return read_json(Path(directory) / CHECKPOINT_FILE, "tuning checkpoint")
+
+
+def save_result(directory: str | os.PathLike, result: dict[str, Any]) -> Path:
+    return write_json_atomic(Path(directory) / RESULT_FILE, {"format": FORMAT, **result})
+
+
+def load_result(directory: str | os.PathLike) -> dict[str, Any]:
+    """The ``result.json`` of a finished run (a directory or the file itself)."""
+    p = Path(directory)
+    return read_json(p if p.is_file() else p / RESULT_FILE, "tuning result")
+
+
+__all__ = ["write_json_atomic", "read_json", "save_checkpoint", "load_checkpoint",
+           "save_result", "load_result", "versions", "CHECKPOINT_FILE", "RESULT_FILE",
+           "FORMAT"]

@@ -1,0 +1,209 @@
+"""Executors: where the candidates of a generation are evaluated.
+
+All three take ``map_chunks(fn, shared, chunks)`` -> ``[fn(shared, chunk) for chunk in chunks]``
+in input order, so the GA (which draws every random number in the main process and only
+sends deterministic work out) gives bit-identical results on any of them:
+
+* :class:`SerialExecutor` - in this process.
+* :class:`ProcessExecutor` - local worker processes (``workers=None``: all cores). Workers are
+  started with the ``spawn`` method and the BLAS/OpenMP thread variables set to 1
+  (``OMP_NUM_THREADS``, ``OPENBLAS_NUM_THREADS``, ``MKL_NUM_THREADS``, ...), so N workers
+  use N cores and do not oversubscribe them.
+* :class:`DaskExecutor` - a Dask distributed cluster: ``scheduler="tcp://HOST:PORT"`` for an
+  existing one, or an in-process ``LocalCluster`` (``n_workers``, one thread each; Dask's
+  nanny sets the same thread variables to 1 by default). Dask is an optional extra
+  (``pip install "ridelab[dask]"``); without it a :class:`MissingDependencyError` says so.
+
+Use as context managers (``with ProcessExecutor(2) as ex: ...``) so workers are shut down.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any, Callable, Sequence
+
+from ..errors import ParameterError, RidelabError
+
+#: Environment variables pinned to 1 in worker processes.
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
+                    "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS")
+
+
+class MissingDependencyError(RidelabError, ImportError):
+    """An optional dependency (e.g. Dask) is needed for the requested feature."""
+
+
+def split_chunks(items: Sequence[Any], n_chunks: int) -> list[list[Any]]:
+    """Split ``items`` into at most ``n_chunks`` contiguous, nearly equal, non-empty lists."""
+    items = list(items)
+    n = max(1, min(int(n_chunks), len(items)))
+    q, r = divmod(len(items), n)
+    out, start = [], 0
+    for k in range(n):
+        stop = start + q + (1 if k < r else 0)
+        out.append(items[start:stop])
+        start = stop
+    return [c for c in out if c]
+
+
+class Executor:
+    """Interface. ``n_workers`` (for chunking), ``describe()`` (JSON-ready), ``map_chunks``."""
+
+    n_workers: int = 1
+    kind: str = "executor"
+
+    def map_chunks(self, fn: Callable, shared: Any, chunks: Sequence[Any]) -> list[Any]:
+        raise NotImplementedError  # pragma: no cover
+
+    def map(self, fn: Callable, shared: Any, items: Sequence[Any]) -> list[Any]:
+        """fn(shared, chunk) -> list per chunk; items split into ~2 chunks per worker and
+        the results flattened back in input order."""
+        chunks = split_chunks(items, 2 * self.n_workers if self.n_workers > 1 else 1)
+        out: list[Any] = []
+        for res in self.map_chunks(fn, shared, chunks):
+            out.extend(res)
+        return out
+
+    def describe(self) -> dict[str, Any]:
+        return {"kind": self.kind, "n_workers": self.n_workers}
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+
+class SerialExecutor(Executor):
+    """Everything in this process."""
+
+    kind = "serial"
+
+    def map_chunks(self, fn, shared, chunks):
+        return [fn(shared, c) for c in chunks]
+
+
+def _check_workers(workers, owner: str) -> int:
+    if workers is None:
+        return os.cpu_count() or 1
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ParameterError(owner, "workers", "None (all cores) or an integer >= 1", workers)
+    return workers
+
+
+def worker_environment() -> dict[str, str | None]:
+    """The thread variables as a worker sees them (used by the tests)."""
+    return {k: os.environ.get(k) for k in THREAD_VARIABLES}
+
+
+def _noop(_shared, chunk):
+    return [os.getpid() for _ in chunk]
+
+
+class ProcessExecutor(Executor):
+    """Local worker processes (spawn), BLAS threads pinned to 1 per worker."""
+
+    kind = "processes"
+
+    def __init__(self, workers: int | None = None):
+        self.n_workers = _check_workers(workers, "ProcessExecutor")
+        saved = {k: os.environ.get(k) for k in THREAD_VARIABLES}
+        try:
+            for k in THREAD_VARIABLES:
+                os.environ[k] = "1"
+            self._pool = ProcessPoolExecutor(max_workers=self.n_workers,
+                                             mp_context=mp.get_context("spawn"))
+            # start every worker now, while the variables are set (spawn copies os.environ)
+            list(self._pool.map(_noop, [None] * self.n_workers, [[0]] * self.n_workers))
+        finally:
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
+
+    def map_chunks(self, fn, shared, chunks):
+        futures = [self._pool.submit(fn, shared, c) for c in chunks]
+        return [f.result() for f in futures]
+
+    def close(self):
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _import_distributed():
+    try:
+        import distributed  # noqa: F401
+        from distributed import Client, LocalCluster
+    except ImportError as err:
+        raise MissingDependencyError(
+            "Dask is not installed, so --scheduler / the Dask executor cannot run. Install the "
+            "optional extra: pip install \"ridelab[dask]\" (or pip install \"dask[distributed]\")"
+            f" [{err}]") from None
+    return Client, LocalCluster
+
+
+class DaskExecutor(Executor):
+    """A Dask distributed cluster: ``scheduler`` address, or a new LocalCluster.
+
+    ``processes``: LocalCluster workers as processes (True) or threads (False).
+    The shared data is scattered once per ``map_chunks`` call (broadcast to the workers).
+    """
+
+    kind = "dask"
+
+    def __init__(self, scheduler: str | None = None, n_workers: int | None = None,
+                 processes: bool = True):
+        Client, LocalCluster = _import_distributed()
+        self.scheduler = scheduler
+        self._cluster = None
+        if scheduler is None:
+            n = _check_workers(n_workers, "DaskExecutor")
+            self._cluster = LocalCluster(n_workers=n, threads_per_worker=1,
+                                         processes=processes, dashboard_address=None)
+            self._client = Client(self._cluster)
+        else:
+            if not isinstance(scheduler, str) or "://" not in scheduler:
+                raise ParameterError("DaskExecutor", "scheduler", "an address like "
+                                     "tcp://HOST:PORT", scheduler)
+            try:
+                self._client = Client(scheduler, timeout="10s")
+            except OSError as err:
+                raise RidelabError(f"cannot connect to the Dask scheduler at {scheduler}: "
+                                   f"{err}") from None
+        self.n_workers = max(1, len(self._client.scheduler_info().get("workers", {})))
+
+    def map_chunks(self, fn, shared, chunks):
+        data = self._client.scatter(shared, broadcast=True)
+        futures = [self._client.submit(fn, data, c, pure=False) for c in chunks]
+        return self._client.gather(futures)
+
+    def describe(self):
+        return {"kind": self.kind, "n_workers": self.n_workers,
+                "scheduler": self.scheduler or "local_cluster"}
+
+    def close(self):
+        self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
+def make_executor(workers: int | None = 1, scheduler: str | None = None) -> Executor:
+    """``scheduler`` given: Dask; else ``workers == 1``: serial; else local processes
+    (``workers=None``: all cores). ``scheduler="local"`` starts a Dask LocalCluster with
+    ``workers`` processes."""
+    if scheduler is not None:
+        if scheduler == "local":
+            return DaskExecutor(None, n_workers=workers)
+        return DaskExecutor(scheduler)
+    n = _check_workers(workers, "make_executor")
+    return SerialExecutor() if n == 1 else ProcessExecutor(n)
+
+
+__all__ = ["Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor", "make_executor",
+           "MissingDependencyError", "split_chunks", "THREAD_VARIABLES", "worker_environment"]
