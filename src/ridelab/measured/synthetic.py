@@ -47,6 +47,8 @@ DEFAULT_ACTUATOR_LAG_S = 0.02
 EXAMPLE_SEED = 2021
 EXAMPLE_DURATION_S = 62.0
 EXAMPLE_FILE = "synthetic_test_log.csv"
+#: Shortest actuator lag, in output steps: keeps |lambda| dt <= 10 for the simulation.
+MIN_LAG_STEPS = 0.1
 ACTUATOR_STATES = ("actuator_force_front_n", "actuator_force_rear_n")
 COMMAND_OUTPUTS = ("force_command_front_n", "force_command_rear_n")
 
@@ -150,6 +152,13 @@ def synthetic_test_log(params: Parameters, controller: Controller, rng=EXAMPLE_S
                                                                            and v >= 0):
             raise ParameterError("synthetic_test_log", f"sensor_noise[{k!r}]",
                                  "a finite RMS >= 0", v)
+    if isinstance(actuator_lag_s, bool) or not isinstance(actuator_lag_s, (int, float)) \
+            or not (math.isfinite(actuator_lag_s) and actuator_lag_s >= MIN_LAG_STEPS * dt_s):
+        raise ParameterError("synthetic_test_log", "actuator_lag_s",
+                             f"a time constant >= {MIN_LAG_STEPS:g} dt_s = "
+                             f"{MIN_LAG_STEPS * dt_s:g} s (a faster actuator pole makes the "
+                             f"sampled simulation stiff: |lambda| dt > {1 / MIN_LAG_STEPS:g})",
+                             actuator_lag_s)
     g = _rng(rng)
     plant = driver_seat_half_car(params, rear_delay="pade")
     ideal = controller.closed_loop(plant)
