@@ -160,10 +160,9 @@ class FilterEngine:
             if self.frozen_gain is None:
                 self.P = self.Phi @ self.P @ self.PhiT + self.Q                 # eq (83)
             return
-        s, n, _ = self.P.shape
-        A = (self.P.reshape(s * n, n) @ self.PhiT).reshape(s, n, n)           # P Phi^T
-        B = np.ascontiguousarray(A.transpose(0, 2, 1))                         # Phi P (P sym.)
-        self.P = (B.reshape(s * n, n) @ self.PhiT).reshape(s, n, n) + self.Q   # eq (83)
+        # stacked 22x22 products (one small gemm per seed): on a shared machine this beats one
+        # large threaded gemm of the reshaped stack (measured 240 vs 310-370 us, 100 seeds)
+        self.P = np.matmul(np.matmul(self.Phi, self.P), self.PhiT) + self.Q    # eq (83)
 
     def _unshare(self):
         if self.shared:

@@ -1,0 +1,79 @@
+"""Kalman filter and Sage-Husa AKF throughput: 10,000 steps x 100 seeds, batched, against
+filterpy's KalmanFilter (one seed at a time, predict + update per step) on the same model.
+
+Model: the paper's closed loop (L2 full-state feedback, 22 states, 6 measurements of eq 74,
+paper_inferred sensor grade). The ridelab KF keeps one covariance for all seeds (it does not
+depend on the data) and freezes the gain once converged; the AKF has one covariance per seed
+(batched numpy). filterpy is timed on ``filterpy_steps`` steps of one seed and its cost per
+filter step is compared with ridelab's cost per (seed x step).
+
+Targets: >= 10x filterpy per filter step (each filter), AKF 10,000 x 100 within 5 s.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+TARGET_SPEEDUP = 10.0
+TARGET_AKF_S = 5.0
+
+
+def main(quick: bool = False) -> dict:
+    from ridelab.controllers.l2 import L2GainDesign
+    from ridelab.estimation import (KalmanFilter, SageHusaFilter, closed_loop_model,
+                                    simulate_truth)
+    from ridelab.estimation.kalman import _check_z
+    from ridelab.models import driver_seat_half_car
+    from ridelab.params import paper_parameters
+
+    n_steps, n_seeds, fp_steps = (1000, 20, 300) if quick else (10_000, 100, 2000)
+    plant = driver_seat_half_car(paper_parameters())
+    model = closed_loop_model(plant, L2GainDesign().design(plant), 0.01, "paper_inferred")
+    X = simulate_truth(model, n_steps, range(n_seeds))
+    rng = np.random.default_rng(0)
+    Z = X @ model.H.T + rng.standard_normal((n_seeds, n_steps, 6)) * np.sqrt(np.diag(model.R))
+    del X
+    out = {"n_steps": n_steps, "n_seeds": n_seeds}
+    for name, f in (("kf", KalmanFilter()), ("akf", SageHusaFilter())):
+        t0 = time.perf_counter()
+        res = f.run(model, Z)
+        dt = time.perf_counter() - t0
+        assert np.all(np.isfinite(res.x_post))
+        out[name] = {"seconds": dt, "us_per_filter_step": dt / (n_steps * n_seeds) * 1e6}
+        del res
+    from filterpy.kalman import KalmanFilter as FPKalman
+    kf = FPKalman(dim_x=model.n_states, dim_z=model.n_measurements)
+    kf.F, kf.H, kf.Q, kf.R = model.Phi.copy(), model.H.copy(), model.Qd.copy(), model.R.copy()
+    kf.x, kf.P = np.zeros((model.n_states, 1)), model.P0.copy()
+    z = Z[0, :fp_steps]
+    t0 = time.perf_counter()
+    for k in range(fp_steps):
+        if k:
+            kf.predict()
+        kf.update(z[k].reshape(-1, 1))
+    dt = time.perf_counter() - t0
+    out["filterpy"] = {"seconds": dt, "steps": fp_steps, "us_per_filter_step": dt / fp_steps * 1e6}
+    for name in ("kf", "akf"):
+        out[name]["speedup_vs_filterpy"] = (out["filterpy"]["us_per_filter_step"]
+                                            / out[name]["us_per_filter_step"])
+    out["targets"] = {"speedup": TARGET_SPEEDUP, "akf_seconds": TARGET_AKF_S,
+                      "kf_speedup_met": out["kf"]["speedup_vs_filterpy"] >= TARGET_SPEEDUP,
+                      "akf_speedup_met": out["akf"]["speedup_vs_filterpy"] >= TARGET_SPEEDUP,
+                      "akf_time_met": (not quick) and out["akf"]["seconds"] <= TARGET_AKF_S}
+    print(f"estimation benchmark: {n_steps} steps x {n_seeds} seeds (22 states, 6 measurements)")
+    print(f"{'filter':<10}{'total [s]':>12}{'us/filter step':>16}{'vs filterpy':>13}")
+    for name in ("kf", "akf"):
+        r = out[name]
+        print(f"{name:<10}{r['seconds']:>12.3f}{r['us_per_filter_step']:>16.3f}"
+              f"{r['speedup_vs_filterpy']:>12.1f}x")
+    r = out["filterpy"]
+    print(f"{'filterpy':<10}{r['seconds']:>12.3f}{r['us_per_filter_step']:>16.3f}"
+          f"   ({r['steps']} steps, 1 seed)")
+    print(f"targets: >= {TARGET_SPEEDUP:g}x filterpy; AKF <= {TARGET_AKF_S:g} s: {out['targets']}")
+    return out
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,92 @@
+"""Tables 5-7 machinery (short runs), paper values as data, sensor grades, control from the
+estimate."""
+
+import numpy as np
+import pytest
+
+from ridelab.controllers.l2 import L2GainDesign
+from ridelab.errors import ParameterError
+from ridelab.estimation import sensor_grade
+from ridelab.estimation.control import simulate_estimate_feedback
+from ridelab.estimation.tables import forgetting_search, paper_tables, table6, table7
+from ridelab.models import driver_seat_half_car
+from ridelab.models import signals as S
+
+
+@pytest.fixture(scope="module")
+def loop(params):
+    plant = driver_seat_half_car(params)
+    return plant, L2GainDesign().design(plant)
+
+
+def test_paper_tables_data():
+    t = paper_tables()
+    assert len(t["table5"]["b"]) == len(t["table5"]["J"]) == 20
+    b, J = np.array(t["table5"]["b"]), np.array(t["table5"]["J"])
+    assert b[np.argmin(J)] == t["table5"]["best_b"] == 0.98     # the paper's choice
+    assert set(t["table6"]["rows"]) == set(S.MEASUREMENTS)
+    assert all(len(r["values"]) == 6 for r in t["table6"]["rows"].values())
+    assert all(len(r["values"]) == 4 for r in t["table7"]["rows"].values())
+
+
+def test_paper_inferred_grade_reproduces_table6_observed_mean():
+    g = sensor_grade("paper_inferred")
+    rows = paper_tables()["table6"]["rows"]
+    for name in S.MEASUREMENTS:
+        observed_mean_si = rows[name]["values"][0] * rows[name]["si_factor"]
+        # E|N(0, sigma^2)| = sigma sqrt(2/pi); the grade is rounded to 4 digits
+        assert g.sigma[name] * np.sqrt(2 / np.pi) == pytest.approx(observed_mean_si, rel=2e-3)
+
+
+def test_sensor_grade_errors():
+    with pytest.raises(ParameterError, match="name"):
+        sensor_grade("perfect")
+    from ridelab.estimation import SensorGrade
+    good = dict(sensor_grade().sigma)
+    with pytest.raises(ParameterError, match="sigma.sws_front_m"):
+        SensorGrade({**good, "sws_front_m": -1.0})
+    with pytest.raises(ParameterError, match="sigma.dtd_rear_m"):
+        SensorGrade({k: v for k, v in good.items() if k != "dtd_rear_m"})
+
+
+def test_table6_observed_bias_is_the_sensor_noise(loop):
+    plant, ctrl = loop
+    t = table6(plant, ctrl, seeds=2, duration_s=10.0)
+    g = sensor_grade("paper_inferred")
+    for name in S.MEASUREMENTS:
+        obs = t["rows"][name]["observed"]["mean"]["mean"]
+        # 2 x 1000 samples: the sample mean of |v| has a relative se of ~1.7 %
+        assert obs == pytest.approx(g.sigma[name] * np.sqrt(2 / np.pi), rel=0.06)
+        assert t["rows"][name]["kf"]["mean"]["mean"] < obs
+        assert t["rows"][name]["kf"]["max"]["mean"] >= t["rows"][name]["kf"]["mean"]["mean"]
+
+
+def test_table7_and_forgetting_search_shapes(loop):
+    plant, ctrl = loop
+    t7 = table7(plant, ctrl, seeds=2, duration_s=5.0)
+    assert set(t7["rows"]) == set(paper_tables()["table7"]["rows"])
+    fs = forgetting_search(plant, ctrl, grid=[0.8, 0.9, 0.98], seeds=2, duration_s=5.0)
+    assert [r["b"] for r in fs["rows"]] == [0.8, 0.9, 0.98]
+    assert all(np.isfinite(r["J"]["mean"]) for r in fs["rows"])
+    # nominal noise: the KF is optimal, J >= 1 beyond noise; a short memory (b = 0.8) hurts
+    # more than b = 0.98
+    assert fs["rows"][0]["J"]["mean"] > fs["rows"][2]["J"]["mean"]
+    assert len(fs["states"]) == 22
+    with pytest.raises(ParameterError, match="grid"):
+        forgetting_search(plant, ctrl, grid=[1.2])
+
+
+def test_control_from_the_estimate(loop):
+    plant, ctrl = loop
+    out = simulate_estimate_feedback(plant, ctrl, seeds=2, duration_s=10.0, burn_in_s=2.0)
+    modes = out["modes"]
+    assert all(m["finite"] for m in modes.values())
+    for name in ("head_acc_m_s2", "sws_front_m", "dtd_front_m"):
+        fs, kf = modes["full_state"]["rms"][name]["mean"], modes["kf"]["rms"][name]["mean"]
+        # production sensors: the estimate-feedback loop is within 10 % of true-state feedback
+        assert kf == pytest.approx(fs, rel=0.10)
+    # the L2 loop (full state or estimated) rides far better than the passive car
+    assert modes["kf"]["rms"]["head_acc_m_s2"]["mean"] < \
+        0.5 * modes["passive"]["rms"]["head_acc_m_s2"]["mean"]
+    with pytest.raises(ParameterError, match="scenario"):
+        simulate_estimate_feedback(plant, ctrl, scenario="stuck", seeds=1, duration_s=1.0)
