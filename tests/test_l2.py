@@ -128,36 +128,74 @@ def test_hinf_norm_simple_system():
     assert out["peak_rad_s"] == pytest.approx(np.sqrt(1 - 2 * zeta ** 2), rel=1e-5)
 
 
+#: Random weightings compared with the LMI: draws 0-4 of seed 20210, both readings, except
+#: draw 4 quadratic, where Clarabel stops with status optimal_inaccurate (an LMI limitation).
+LMI_CASES = [(i, w) for i in range(5) for w in ("quadratic", "literal")
+             if (i, w) != (4, "quadratic")]
+#: On these ill-conditioned weightings Clarabel stops above the infimum by up to 8.3e-4
+#: relative (measured: draw 1 literal 6861.9985 vs 6856.3179; its own gain has the verified
+#: norm 6861.998, so the LMI value is a feasible point, not gamma_min); the Riccati bracket
+#: [gamma_lower, gamma_min] is checked against the LMI from both sides instead.
+LMI_RANDOM_RTOL = 1e-3
+
+
 @pytest.fixture(scope="module")
 def random_weightings():
     rng = np.random.default_rng(20210)
-    return [10 ** rng.uniform(0, 5, size=9) for _ in range(3)]
+    return [10 ** rng.uniform(0, 5, size=9) for _ in range(5)]
 
 
-def _lmi_vs_riccati(plant, rho, weighting):
-    design = L2GainDesign(weights=rho, weighting=weighting)
-    data = design.problem(plant)
+@pytest.fixture(scope="module")
+def random_lmi(plant, random_weightings):
+    out = {}
+    for i, w in LMI_CASES:
+        data = L2GainDesign(weights=random_weightings[i], weighting=w).problem(plant)
+        out[(i, w)] = (data, hinf_state_feedback_lmi(*data, check_structure=False))
+    return out
+
+
+@pytest.mark.parametrize("case", LMI_CASES, ids=[f"{i}-{w}" for i, w in LMI_CASES])
+def test_random_weightings_lmi_vs_riccati(random_lmi, case):
+    """Log-uniform rho over 5 decades. Riccati gamma_min is a verified feasible gamma, never
+    above the LMI optimum, and the LMI's own gain cannot beat the Riccati lower bound."""
+    data, lmi = random_lmi[case]
     ric = hinf_gamma_riccati(*data, margin=0.01)
-    lmi = hinf_state_feedback_lmi(*data, check_structure=False)
-    assert lmi.gamma == pytest.approx(ric.gamma_min, rel=GAMMA_RTOL)
-    verify_state_feedback(*data, ric.K, ric.gamma)
+    v = verify_state_feedback(*data, ric.K, ric.gamma)
+    assert v["hinf_norm"] <= ric.gamma * (1 + 1e-6)
+    assert ric.gamma_lower < ric.gamma_min <= ric.gamma_lower * (1 + 1e-4)
+    assert ric.gamma_min <= lmi.gamma * (1 + 1e-6)
+    v_lmi = verify_state_feedback(*data, lmi.K, lmi.gamma, Z=lmi.Z, W=lmi.W)
+    assert v_lmi["hinf_norm"] >= ric.gamma_lower * (1 - 1e-6)
+    assert lmi.gamma == pytest.approx(ric.gamma_min, rel=LMI_RANDOM_RTOL)
 
 
-def test_random_weightings_lmi_equals_riccati(plant, random_weightings):
-    """Log-uniform rho over 5 decades (draws 0 and 2 of seed 20210; draw 1 is the known
-    failure below); ~1 s per LMI solve."""
-    _lmi_vs_riccati(plant, random_weightings[0], "quadratic")
-    _lmi_vs_riccati(plant, random_weightings[2], "quadratic")
+def test_random_weighting_former_failure(random_lmi):
+    """Formerly xfail (draw 1 of seed 20210, literal): a gamma-independent cluster of
+    Hamiltonian eigenvalues near 0 (true value 0.00515 (+-1 +-j), computed with error
+    ~0.01) spoiled the eigenvalue count, so the iteration returned 16926.7 (2.5x too high)
+    and the 1 % back-off failed. Now: the crossing at 69.28 rad/s sets gamma_min."""
+    data, lmi = random_lmi[(1, "literal")]
+    ric = hinf_gamma_riccati(*data, margin=0.01)
+    assert ric.gamma_min == pytest.approx(6856.3, rel=1e-4)   # measured, see the docstring
+    v = verify_state_feedback(*data, ric.K, ric.gamma)
+    assert v["hinf_norm"] <= ric.gamma * (1 + 1e-6)
+    # the LMI's own gain: its true norm (6861.998, 69.282 rad/s) lies in [gamma_lower, gamma]
+    v_lmi = verify_state_feedback(*data, lmi.K, lmi.gamma, Z=lmi.Z, W=lmi.W)
+    assert ric.gamma_lower <= v_lmi["hinf_norm"] <= lmi.gamma * (1 + 1e-6)
 
 
-@pytest.mark.xfail(strict=True, raises=SolverError, reason=(
-    "known defect: for this weighting (draw 1 of seed 20210, literal reading) gamma_min is set "
-    "by X growing, not by the imaginary-axis crossing, and a cluster of Hamiltonian "
-    "eigenvalues near 0 (|lambda| ~ 1e-2, real parts at rounding level) makes the "
-    "hyperbolicity count unreliable: the Riccati route returns a gamma_min whose 1 % "
-    "back-off fails. strict: the test starts failing once this is fixed."))
-def test_random_weighting_known_failure(plant, random_weightings):
-    _lmi_vs_riccati(plant, random_weightings[1], "literal")
+def test_hinf_norm_sharp_peak_matches_sweep(random_lmi):
+    """The LMI gain of draw 1 (literal) has a closed-loop peak whose Hamiltonian crossings
+    carry real parts ~1.6e-6 |lambda|; the strict on-axis test alone returned 6793.69
+    (1 % low). Reference: a dense sweep of sigma_max around the peak."""
+    from ridelab.controllers.verify import sigma_max
+    (A, B1, B2, C1, D12), lmi = random_lmi[(1, "literal")]
+    Acl, Ccl = A + B2 @ lmi.K, C1 + D12 @ lmi.K
+    ours = hinf_norm(Acl, B1, Ccl)
+    D = np.zeros((C1.shape[0], 1))
+    ref = max(sigma_max(Acl, B1, Ccl, D, w) for w in np.linspace(69.2, 69.4, 4001))
+    assert ours["lower"] >= ref * (1 - 1e-6)
+    assert ours["norm"] >= ref * (1 - 1e-9)
 
 
 def test_riccati_random_weightings_verify(plant):
@@ -172,6 +210,21 @@ def test_riccati_random_weightings_verify(plant):
         # below gamma_lower no central controller exists
         with pytest.raises(SolverError):
             hinf_central_gain(*data, ric.gamma_lower * (1 - 1e-4))
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "known defect: draw 15 of seed 7, literal reading: gamma_min is set by X blowing up (the "
+    "hyperbolicity root is 380.94, the full test fails up to ~385.9); the bisection on the "
+    "full test meets spurious failures near the blow-up and returns 385.944 (LMI: 385.923), "
+    "while gamma_lower * (1 - 1e-4) = 385.905 is feasible (independently verified norm)."))
+def test_riccati_lower_bound_at_x_blowup(plant):
+    rng = np.random.default_rng(7)
+    for _ in range(16):
+        rho = 10 ** rng.uniform(0, 5, size=9)
+    data = L2GainDesign(weights=rho, weighting="literal").problem(plant)
+    ric = hinf_gamma_riccati(*data, margin=0.01)
+    with pytest.raises(SolverError):
+        hinf_central_gain(*data, ric.gamma_lower * (1 - 1e-4))
 
 
 def test_paper_form_raises_hidden_mode_error(params):

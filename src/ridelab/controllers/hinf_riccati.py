@@ -34,6 +34,15 @@ the full test (invariant subspace, X >= 0, residual). If the final full test fai
 H is hyperbolic (the other way to lose feasibility: X loses definiteness or blows up), the
 iteration falls back to bisection on the full test.
 
+Robust path (only when the fast path's certificate fails): on ill-conditioned weightings
+(literal reading, random rho) H has a gamma-independent eigenvalue cluster near 0 whose
+computed pattern is rounding noise (true 0.00515 (+-1 +-j), computed ~0.01 with random
+patterns on draw 1 of seed 20210), which spoils any eigenvalue count. Then (i) the modal-peak
+root is certified through F instead (:meth:`_Game.crossing_free`: a near-axis eigenvalue j w
+is a true crossing only if lambda_max F(j w) >= gamma^2 / 2; lower bound F(j w_peak) >=
+gamma_lo^2), and (ii) X comes from the Schur solution of a regularised equation (Q + eps I)
+refined by Newton on (R1) itself, subject to the same full test (:func:`_central`).
+
 Numerics: the data are first scaled (:func:`scale_hinf_problem`) by a diagonal state
 similarity T, a diagonal input scaling Su and scalar output/disturbance scalings cz, cw (all
 powers of 2, so exact in floating point): gamma_scaled = cz cw gamma exactly, the gain maps
@@ -57,6 +66,8 @@ from ..errors import ModelStructureError, SolverError
 RICCATI_RTOL = 1e-7
 #: Eigenvalues with |Re| < HYPERBOLIC_RTOL * |lambda| count as on the imaginary axis.
 HYPERBOLIC_RTOL = 1e-10
+#: Computed eigenvalues with |Re| <= NEAR_AXIS_RTOL |lambda| are checked by F (crossing_free).
+NEAR_AXIS_RTOL = 1e-6
 #: X counts as PSD if lambda_min(X) >= -X_PSD_RTOL * lambda_max(X).
 X_PSD_RTOL = 1e-6
 #: Relative singular-value threshold of the PBH and rank tests.
@@ -231,10 +242,41 @@ class _Game:
             return -float((0.5 * gap[k] / max(w[k + 1], 1e-300)) ** 2) - 1e-300
         return -1e-300
 
-    def riccati(self, gamma: float):
-        """Stabilising X of (R1) by the ordered real Schur form, or None with a reason."""
+    def f_direct(self, w: float) -> float:
+        """lambda_max of F(j w) = V'(j w I - H0)^-1 U (mw x mw, Hermitian; see
+        :func:`_modal_peak`) by a direct solve: j w is an eigenvalue of H(gamma) iff
+        F(j w) has the eigenvalue gamma^2 (H0 hyperbolic)."""
+        n, mw = self.n, self.B1s.shape[1]
+        U = np.vstack([self.B1s, np.zeros((n, mw))])
+        M = 1j * w * np.eye(2 * n) - self.H
+        F = self.B1s.T @ np.linalg.solve(M, U)[n:]
+        return float(np.linalg.eigvalsh(0.5 * (F + F.conj().T))[-1])
+
+    def crossing_free(self, gamma: float) -> bool:
+        """True if H(gamma) has no imaginary-axis eigenvalue, robust to rounding clusters.
+
+        A computed near-axis eigenvalue j w counts as a crossing only if lambda_max F(j w)
+        >= gamma^2 / 2 (a true one has F(j w) = gamma^2): a gamma-independent cluster of
+        H0 (e.g. near 0, where rigid-body-like zero dynamics of Ab are seen by Q only
+        through tiny weights) is perturbed by rounding to |lambda| ~ (eps |H|)^(1/4) and can
+        land on the axis although F there is ~1e-10 gamma^2 (measured on draw 1 of seed
+        20210, literal)."""
+        self.evals += 1
+        ev = sla.eigvals(self.hamiltonian(gamma), overwrite_a=True, check_finite=False)
+        mag = np.maximum(np.abs(ev), 1e-300)
+        near = np.abs(ev.real) <= NEAR_AXIS_RTOL * mag
+        for w in np.unique(np.abs(ev[near].imag)):
+            if self.f_direct(w) >= 0.5 * gamma ** 2:
+                return False
+        return True
+
+    def riccati(self, gamma: float, q_shift: float = 0.0):
+        """Stabilising X of (R1) by the ordered real Schur form, or None with a reason;
+        ``q_shift`` > 0 solves it with Q + q_shift I (a Newton starting point)."""
         H = self.hamiltonian(gamma)
         n = self.n
+        if q_shift:
+            H[n:, :n] -= q_shift * np.eye(n)
         ev = np.sort(sla.eigvals(H, check_finite=False).real)
         if not (ev[n - 1] < 0 < ev[n]):
             return None, "imaginary_axis"
@@ -316,8 +358,8 @@ class _Tracker:
         return v
 
 
-def _modal_peak(game: _Game) -> float | None:
-    """gamma (scaled) at which H(gamma) first gets an imaginary-axis eigenvalue, for a
+def _modal_peak(game: _Game) -> tuple[float, float] | None:
+    """(gamma (scaled), peak frequency w [rad/s]) at which H(gamma) first gets an imaginary-axis eigenvalue, for a
     scalar disturbance (B1 one column), from the rank-one structure of H in s = gamma^-2:
 
         H(s) = H0 + s U V',  U = [B1; 0], V' = [0, B1'],  H0 = H(gamma = inf) (LQ),
@@ -350,7 +392,7 @@ def _modal_peak(game: _Game) -> float | None:
     vals = F(om)
     if not np.all(np.isfinite(vals)):
         return None
-    best = 0.0
+    best, w_best = 0.0, 0.0
     for k in np.argsort(vals)[-4:]:
         w, f = float(om[k]), float(vals[k])
         for _ in range(30):                   # Newton on F'(w) = 0, safeguarded
@@ -370,8 +412,11 @@ def _modal_peak(game: _Game) -> float | None:
             w, f = w + step, fn
             if abs(step) <= 1e-13 * max(abs(w), 1.0):
                 break
-        best = max(best, f)
-    return float(np.sqrt(best)) if best > 0 and np.isfinite(best) else None
+        if f > best:
+            best, w_best = f, w
+    if best > 0 and np.isfinite(best):
+        return float(np.sqrt(best)), float(w_best)
+    return None
 
 
 def _root_s(game: _Game, rtol: float, s_max: float = 1e28,
@@ -396,18 +441,80 @@ def _root_s(game: _Game, rtol: float, s_max: float = 1e28,
     return tr.s_feas, tr.s_infeas
 
 
-def _central(game: _Game, gamma_s: float):
-    X, why = game.riccati(gamma_s)
-    if X is None:
-        return None, why, None
+def _newton(game: _Game, X: np.ndarray, gamma_s: float, maxit: int = 40) -> np.ndarray:
+    """Newton (Kleinman) iteration on (R1) from X: (Ab + S X_k)' X_k+1 + X_k+1 (Ab + S X_k)
+    = X_k S X_k - Q, S = gamma^-2 B1B1' - B2 R^-1 B2'; stops at a residual <= 1e-14 or when
+    the residual stops decreasing. The caller checks the result."""
+    S = game.S1 / gamma_s ** 2 - game.S2
+    best, best_res = X, game.residual(X, gamma_s)
+    for _ in range(maxit):
+        try:
+            Xn = sla.solve_continuous_lyapunov((game.Ab + S @ X).T, X @ S @ X - game.Q)
+        except (np.linalg.LinAlgError, ValueError):
+            break
+        X = 0.5 * (Xn + Xn.T)
+        if not np.all(np.isfinite(X)):
+            break
+        res = game.residual(X, gamma_s)
+        if res < best_res:
+            best, best_res = X, res
+        elif res > 10 * best_res and best_res < 1e-10:
+            break
+        if best_res <= 1e-14:
+            break
+    return best
+
+
+def _check(game: _Game, X: np.ndarray, gamma_s: float):
+    """The full test of a candidate X: residual, PSD, stabilising."""
     res = game.residual(X, gamma_s)
     if not res <= RICCATI_RTOL:
-        return None, f"residual {res:.2e}", None
-    K = game.gain(X)
+        return f"residual {res:.2e}", res
+    xe = np.linalg.eigvalsh(X)
+    if xe[0] < -X_PSD_RTOL * max(abs(xe[-1]), 1e-300):
+        return "x_not_psd", res
     Aw = game.Ab + (game.S1 / gamma_s ** 2 - game.S2) @ X   # = A + B2 K + gamma^-2 B1B1'X
     if not np.linalg.eigvals(Aw).real.max() < 0:
-        return None, "not_stabilising", None
-    return X, "ok", {"riccati_residual_rel": res, "K_scaled": K}
+        return "not_stabilising", res
+    return "ok", res
+
+
+#: Relative sizes (of max|Q|) of the regularisation Q + eps I used to start Newton.
+REGULARISATION_STEPS = (1e-12, 1e-10, 1e-8)
+
+
+def _central(game: _Game, gamma_s: float):
+    """Stabilising X of (R1) at gamma_s with its certificate, or (None, reason, None).
+
+    Fast path: ordered Schur form of H(gamma). Fallback (when the count or a check fails):
+    the Schur solution of the regularised equation (Q + eps I: it lifts a gamma-independent
+    eigenvalue cluster near 0 of H, whose stable half double precision cannot resolve, to a
+    resolvable size), refined by Newton on the *unregularised* (R1). Whatever the route, X
+    must pass the same full test (residual <= RICCATI_RTOL, PSD, A + B2 K + gamma^-2 B1B1'X
+    Hurwitz), and the stabilising solution is unique, so the fallback cannot make an
+    infeasible gamma feasible."""
+    X, why = game.riccati(gamma_s)
+    if X is not None:
+        why, res = _check(game, X, gamma_s)
+        if why == "ok":
+            return X, "ok", {"riccati_residual_rel": res, "K_scaled": game.gain(X),
+                             "route": "schur"}
+    # (Newton from the solution at a larger gamma was tried and rejected: past the point
+    # where X blows up it converged to a spurious "PSD" solution, rho seed 7 draw 15 literal)
+    starts = []
+    qmax = max(np.abs(game.Q).max(), 1e-300)
+    starts += [(f"regularised_newton (eps {eps:g})", eps * qmax) for eps in REGULARISATION_STEPS]
+    for route, start in starts:
+        if not isinstance(start, np.ndarray):
+            start, _ = game.riccati(gamma_s, q_shift=start)
+            if start is None:
+                continue
+        X1 = _newton(game, start, gamma_s)
+        why1, res = _check(game, X1, gamma_s)
+        if why1 == "ok":
+            return X1, "ok", {"riccati_residual_rel": res, "K_scaled": game.gain(X1),
+                              "route": route}
+    return None, why, None
 
 
 def hinf_gamma_riccati(A, B1, B2, C1, D12, rtol: float = 1e-7, margin: float | None = None,
@@ -427,9 +534,16 @@ def hinf_gamma_riccati(A, B1, B2, C1, D12, rtol: float = 1e-7, margin: float | N
         check_state_feedback_structure(A, B1, B2, C1, D12)
     data, sc = scale_hinf_problem(A, B1, B2, C1, D12)
     game = _Game(*data)
-    est = _modal_peak(game)
+    peak = _modal_peak(game)
+    est, w_peak = peak if peak is not None else (None, None)
     method = "modal_peak"
     if est is not None and game.g(est * (1 + rtol)) > 0 and game.g(est * (1 - rtol)) <= 0:
+        cand, lo = est * (1 + rtol), est * (1 - rtol)
+    elif est is not None and game.crossing_free(est * (1 + rtol)) and \
+            game.f_direct(w_peak) >= (est * (1 - rtol)) ** 2:
+        # the eigenvalue count is spoiled by a rounding cluster: certify by F instead (lower
+        # bound: F(j w_peak) >= gamma_lo^2 puts an eigenvalue on the axis at gamma_lo)
+        method = "modal_peak_f_certified"
         cand, lo = est * (1 + rtol), est * (1 - rtol)
     else:
         method = "brent_hamiltonian"
@@ -460,7 +574,7 @@ def hinf_gamma_riccati(A, B1, B2, C1, D12, rtol: float = 1e-7, margin: float | N
     gamma_min = cand / sc.gamma_factor
     info = {"method": method, "hamiltonian_evaluations": game.evals,
             "riccati_residual_rel_at_gamma_min": extra["riccati_residual_rel"],
-            "scaling": sc}
+            "riccati_route_at_gamma_min": extra["route"], "scaling": sc}
     out = RiccatiResult(gamma_min, (lo if lo > 0 else 0.0) / sc.gamma_factor, info=info)
     if margin is not None:
         gam_s = cand * (1.0 + margin)
@@ -472,6 +586,7 @@ def hinf_gamma_riccati(A, B1, B2, C1, D12, rtol: float = 1e-7, margin: float | N
         out.K = sc.gain_from_scaled(ex["K_scaled"])
         out.X_scaled = Xc
         info["riccati_residual_rel"] = ex["riccati_residual_rel"]
+        info["riccati_route"] = ex["route"]
     info["solve_time_s"] = time.perf_counter() - t0
     return out
 
@@ -493,4 +608,5 @@ def hinf_central_gain(A, B1, B2, C1, D12, gamma: float) -> tuple[np.ndarray, dic
 
 
 __all__ = ["hinf_gamma_riccati", "hinf_central_gain", "check_state_feedback_structure",
-           "scale_hinf_problem", "regularise_d12", "Scaling", "RiccatiResult", "RICCATI_RTOL"]
+           "scale_hinf_problem", "regularise_d12", "Scaling", "RiccatiResult", "RICCATI_RTOL",
+           "NEAR_AXIS_RTOL"]

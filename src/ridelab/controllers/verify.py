@@ -30,6 +30,8 @@ from ..errors import ModelStructureError, SolverError
 
 #: Relative tolerance of "on the imaginary axis" for Hamiltonian eigenvalues.
 IMAG_AXIS_RTOL = 1e-9
+#: Eigenvalues with |Re| < NEAR_AXIS_RTOL |lambda| also contribute candidate frequencies.
+NEAR_AXIS_RTOL = 1e-4
 
 
 def sigma_max(A, B, C, D, omega_rad_s: float) -> float:
@@ -84,9 +86,15 @@ def hinf_norm(A, B, C, D=None, rtol: float = 1e-8, max_iter: int = 60) -> dict[s
         scale = max(np.abs(ev).max(), 1.0)
         on_axis = np.abs(ev.real) < IMAG_AXIS_RTOL * np.maximum(np.abs(ev), 1e-300) + \
             1e-14 * scale
-        w = np.sort(np.unique(np.round(np.abs(ev[on_axis].imag), 12)))
-        if w.size == 0:
+        # near-axis eigenvalues the strict test misses: on ill-conditioned data (literal
+        # weighting, random rho) the crossing pair can carry rounding real parts far above
+        # IMAG_AXIS_RTOL (measured 1.6e-6 |lambda|, which had made the norm 1 % low); their
+        # frequencies and midpoints are tested too (sigma_max values are exact lower
+        # bounds, so extra candidates can only make the result safer)
+        near = np.abs(ev.real) < NEAR_AXIS_RTOL * np.maximum(np.abs(ev), 1e-300)
+        if not on_axis.any() and not near.any():
             return {"norm": float(gamma), "lower": float(lower), "peak_rad_s": peak}
+        w = np.sort(np.unique(np.round(np.abs(ev[on_axis | near].imag), 12)))
         # sigma_max(G) > gamma between consecutive crossings: test every midpoint, 0 (an
         # interval around omega = 0) and the crossings themselves (a tangent double root)
         mids = [0.5 * (w[i] + w[i + 1]) for i in range(w.size - 1)] + [0.0] + list(w)
@@ -154,4 +162,4 @@ def verify_state_feedback(A, B1, B2, C1, D12, K, gamma: float, Z=None, W=None,
     return out
 
 
-__all__ = ["hinf_norm", "sigma_max", "lmi54", "verify_state_feedback", "IMAG_AXIS_RTOL"]
+__all__ = ["hinf_norm", "sigma_max", "lmi54", "verify_state_feedback", "IMAG_AXIS_RTOL", "NEAR_AXIS_RTOL"]
