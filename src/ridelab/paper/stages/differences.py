@@ -62,7 +62,8 @@ def _points(ctx, report) -> list[str]:
     if imp is not None and len(imp):
         n_close = int(imp["verdict"].isin(["reproduced", "close"]).sum())
         pts.append(
-            f"**Improvements quoted in Section 3.4.** {n_close} of {len(imp)} of the text's "
+            f"**Improvements quoted in Section 3.4 (designs of eqs 54-56 and ref. [18]).** "
+            f"{n_close} of {len(imp)} of the text's "
             f"percentages are reproduced or close with ridelab's designs; the paper's own "
             f"Table 4 reproduces its text's percentages (column 'from paper's Table 4'), so the "
             f"difference lies in the designs, not in arithmetic.")
@@ -106,7 +107,8 @@ def _points(ctx, report) -> list[str]:
         n_diff = sum(1 for c in ("l2_active", "passive", "lqg") for k in TABLE4_INDICES
                      if (report.entry(f"table4.{c}.mean.{k}") or {}).get("verdict") == "differs")
         pts.append(
-            f"**Table 4 means.** A linear loop driven by zero-mean noise has stationary mean 0, "
+            f"**Table 4 means (eqs 32, 77).** A linear loop driven by zero-mean noise has stationary "
+            f"mean 0, "
             f"and the |mean| of one 100 s record scatters by its standard error. {n_diff} of the "
             f"paper's 36 |mean| values lie beyond 3 standard errors; the farthest, {col} "
             f"{key} = {e['paper']:.3g} {e['unit']}, is {z:.0f} standard errors from 0.")

@@ -1,0 +1,245 @@
+"""``ridelab reproduce --quick``: files, coverage of every paper number, values, failures."""
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from ridelab.analysis import stationary_rms
+from ridelab.controllers import Passive, evaluate
+from ridelab.controllers.l2 import PAPER_RHO, L2GainDesign
+from ridelab.metrics import comfort_summary
+from ridelab.models import driver_seat_half_car
+from ridelab.models.signals import TABLE4_INDICES
+from ridelab.paper import paper_numbers
+from ridelab.paper import report as report_mod
+from ridelab.paper import stages as stages_mod
+from ridelab.paper.verdict import verdict
+
+
+
+@pytest.fixture(scope="session")
+def quick_report(tmp_path_factory):
+    """``reproduce --quick`` once per test session: test_report.py and test_html_report.py
+    share the folder (the first to ask builds it; the second finds summary.json there)."""
+    out = tmp_path_factory.getbasetemp() / "quick-report"
+    if not (out / "summary.json").exists() or not (out / "DONE").exists():
+        report_mod.reproduce(out, quick=True)
+        (out / "DONE").write_text("ok")
+    return out
+
+
+def _summary(path):
+    return json.loads((path / "summary.json").read_text())
+
+
+def _entries(path):
+    return {e["key"]: e for e in _summary(path)["entries"]}
+
+
+def test_quick_run_writes_every_output(quick_report):
+    s = _summary(quick_report)
+    assert s["mode"] == "quick" and not s["failures"]
+    assert all(st["status"] == "done" for st in s["stages"])
+    assert len(s["stages"]) == len(stages_mod.STAGES)
+    for name in ("report.md", "report.html", "summary.json"):
+        assert (quick_report / name).stat().st_size > 1000
+    figs = sorted(p.name for p in (quick_report / "figures").glob("*.png"))
+    for expected in ("fig07a_actuator_force.png", "fig07b_actuator_power.png",
+                     "fig08_drive_current.png", "fig09_time_histories.png", "fig10_psd.png",
+                     "frequency_response.png", "fig13_15_synthetic_log.png"):
+        assert expected in figs
+    for name in ("table4.csv", "improvements.csv", "energy.csv", "gamma_min.csv",
+                 "iso2631_aggregations.csv", "structure.csv"):
+        assert len(pd.read_csv(quick_report / "tables" / name)) > 0
+    md = (quick_report / "report.md").read_text()
+    for st in s["stages"]:                     # every stage listed with its time
+        assert f"- {st['name']}: {st['seconds']:.2f} s (done)" in md
+
+
+def _expected_paper_keys():
+    """The paper's numbers enumerated independently of reference.toml (from the paper's
+    tables' shapes and the figures its text quotes)."""
+    keys = set()
+    for col in ("l2_active", "passive", "lqg"):
+        for stat in ("rms", "mean"):
+            keys |= {f"table4.{col}.{stat}.{k}" for k in TABLE4_INDICES}
+    keys |= {f"table5.J.b{b / 100:.2f}" for b in range(80, 100)}
+    t6 = ("body_acc_front_m_s2", "sws_front_m", "dtd_front_m", "body_acc_rear_m_s2",
+          "sws_rear_m", "dtd_rear_m")
+    keys |= {f"table6.{k}.{c}.{s}" for k in t6 for c in ("observed", "kf", "akf")
+             for s in ("mean", "max")}
+    t7 = ("head_acc_m_s2", "chest_acc_m_s2", "waist_acc_m_s2", "hip_acc_m_s2",
+          "pitch_acc_rad_s2")
+    keys |= {f"table7.{k}.{c}.{s}" for k in t7 for c in ("kf", "akf") for s in ("mean", "max")}
+    keys.add("l2.gamma_min")
+    keys |= {f"forces.{d}_{a}" for d in ("l2", "lqg", "test") for a in ("front", "rear")}
+    keys |= {f"power.{d}_{a}" for d in ("l2", "lqg") for a in ("front", "rear")}
+    keys |= {"power.l2_total_quoted", "power.lqg_total_quoted", "power.l2_per_mass_w_per_kg",
+             "power.lqg_per_mass_w_per_kg", "power.test_per_mass_w_per_kg"}
+    keys |= {f"current.{d}_{a}" for d in ("l2", "test") for a in ("front", "rear")}
+    return keys
+
+
+def test_summary_has_an_entry_for_every_paper_number(quick_report):
+    entries = _entries(quick_report)
+    expected = _expected_paper_keys()
+    assert len(expected) == 72 + 20 + 36 + 20 + 1 + 6 + 9 + 4
+    missing = expected - set(entries)
+    assert not missing, sorted(missing)
+    assert set(paper_numbers()) <= set(entries)        # and everything reference.toml holds
+    for key, e in entries.items():
+        assert {"paper", "ridelab", "unit", "ratio", "verdict"} <= set(e), key
+        assert e["verdict"] in ("reproduced", "close", "differs", "not computed")
+        assert (e["ridelab"] is None) == (e["verdict"] == "not computed"), key
+        if e["ridelab"] is not None and e["paper"]:
+            assert e["ratio"] == pytest.approx(e["ridelab"] / e["paper"])
+
+
+def test_paper_values_in_the_summary_are_the_published_ones(quick_report):
+    entries = _entries(quick_report)
+    # spot checks typed from the paper (Table 4, Table 5, Table 6, Table 7, Section 3.2-3.4)
+    published = {"table4.l2_active.rms.head_acc_m_s2": 0.3371,
+                 "table4.lqg.rms.sws_rear_m": 10.3e-3,
+                 "table4.passive.mean.sws_rear_m": 0.00161e-3,
+                 "table5.J.b0.98": 0.88, "table5.J.b0.85": 1.05,
+                 "table6.dtd_front_m.observed.max": 13.142e-3,
+                 "table7.pitch_acc_rad_s2.akf.max": 0.1991,
+                 "l2.gamma_min": 13.686, "forces.lqg_rear": 429.81, "power.l2_front": 77.6034,
+                 "current.l2_rear": 4.3737, "comfort.aw_passive": 0.628,
+                 "improvements.vs_lqg.head_acc_m_s2": 10.9}
+    for k, v in published.items():
+        assert entries[k]["paper"] == pytest.approx(v, rel=1e-12), k
+
+
+def test_computed_entries_are_the_library_values(quick_report, params):
+    entries = _entries(quick_report)
+    plant = driver_seat_half_car(params)
+    rms = stationary_rms(Passive().closed_loop(plant), TABLE4_INDICES)
+    for k in TABLE4_INDICES:
+        assert entries[f"table4.passive.rms.{k}"]["ridelab"] == pytest.approx(rms[k], rel=1e-10)
+    l2 = L2GainDesign(weights=PAPER_RHO, weighting="quadratic").design(plant)
+    ev = evaluate(plant, l2)
+    assert entries["table4.l2_active.rms.head_acc_m_s2"]["ridelab"] == pytest.approx(
+        ev.rms["head_acc_m_s2"], rel=1e-10)
+    assert entries["forces.l2_front"]["ridelab"] == pytest.approx(ev.rms["force_front_n"],
+                                                                  rel=1e-10)
+    assert entries["power.l2_per_mass_w_per_kg"]["ridelab"] == pytest.approx(
+        ev.power_per_sprung_mass_w_per_kg, rel=1e-10)
+    assert entries["current.l2_rear"]["ridelab"] == pytest.approx(
+        ev.rms["force_rear_n"] / 98.27, rel=1e-10)
+    # gamma_min: the quadratic reading of eq (55) within 3.5 % of 13.686, the literal ~47x
+    assert entries["l2.gamma_min"]["ridelab"] == pytest.approx(13.686, rel=0.035)
+    assert entries["l2.gamma_min.literal_reading"]["ridelab"] / 13.686 > 40
+    # every cell of Table 4's three columns is computed, with a positive standard error
+    for col in ("l2_active", "passive", "lqg"):
+        for k in TABLE4_INDICES:
+            e = entries[f"table4.{col}.rms.{k}"]
+            assert e["ridelab"] > 0 and e["statistical_se"] > 0, (col, k)
+    # ISO 2631: the report's a_w is comfort_summary's vector total
+    cs = comfort_summary(Passive().closed_loop(plant), method="lyapunov")
+    assert entries["comfort.aw_passive"]["ridelab"] == pytest.approx(cs["vector_total_m_s2"],
+                                                                     rel=1e-8)
+
+
+def test_every_verdict_follows_the_stated_rule(quick_report):
+    for key, e in _entries(quick_report).items():
+        if e["ridelab"] is None:
+            continue
+        assert e["verdict"] == verdict(e["ridelab"], e["paper"], e["statistical_se"],
+                                       e["rounding"]), key
+
+
+def test_improvements_beside_the_papers_text(quick_report):
+    df = pd.read_csv(quick_report / "tables" / "improvements.csv")
+    head = df[(df["index"] == "head_acc_m_s2") & (df["against"] == "passive")].iloc[0]
+    assert head["paper text %"] == 27.5
+    # the paper's text agrees with its own Table 4 (to its printed digits)
+    assert (df["paper text %"] - df["from paper's Table 4 %"]).abs().max() < 0.1
+    e = _entries(quick_report)["improvements.vs_passive.head_acc_m_s2"]
+    l2 = _entries(quick_report)["table4.l2_active.rms.head_acc_m_s2"]["ridelab"]
+    pas = _entries(quick_report)["table4.passive.rms.head_acc_m_s2"]["ridelab"]
+    assert e["ridelab"] == pytest.approx((pas - l2) / pas * 100)
+
+
+def test_iso_aggregation_table_and_comfort_classes(quick_report):
+    df = pd.read_csv(quick_report / "tables" / "iso2631_aggregations.csv")
+    assert len(df) >= 8 and "matches both within 5 %" in df.columns
+    md = (quick_report / "report.md").read_text()
+    n = int(df["matches both within 5 %"].sum())
+    assert ("No standard aggregation reproduces both" in md) == (n == 0)
+    classes = pd.read_csv(quick_report / "tables" / "iso2631_comfort.csv")
+    assert set(classes["suspension"]) == {"passive", "l2_active", "lqg"}
+
+
+def test_report_sections_and_markdown_tables(quick_report):
+    md = (quick_report / "report.md").read_text()
+    for title in ("Table 4: L2 driver-seat active, passive, LQG",
+                  "Improvements quoted in the paper's text", "gamma_min of the L2 design",
+                  "Actuator forces, powers and drive currents", "ISO 2631-1",
+                  "Structure", "Tables 5-7", "fourth column", "Measured data",
+                  "Figures", "Where ridelab differs from the paper, and why", "Not built yet"):
+        assert title in md, title
+    diff = md.split("## Where ridelab differs from the paper, and why")[1].split("\n## ")[0]
+    points = [ln for ln in diff.splitlines() if ln.startswith("- **")]
+    assert len(points) >= 6
+    assert all("eq" in p for p in points)          # each point cites equations
+    # every Markdown table row has as many cells as its header
+    block = []
+    for line in md.splitlines() + [""]:
+        if line.startswith("|"):
+            block.append(line)
+            continue
+        if block:
+            n = block[0].replace("\\|", "").count("|")
+            assert all(r.replace("\\|", "").count("|") == n for r in block), block[0]
+            block = []
+
+
+def _mini_stages(monkeypatch, boom):
+    stages = [stages_mod.STAGES[0], ("boom", boom), stages_mod.STAGES[6]]
+    monkeypatch.setattr(stages_mod, "STAGES", stages)
+
+
+def test_a_failed_stage_is_reported_and_the_run_goes_on(tmp_path, monkeypatch):
+    def boom(ctx, report):
+        raise RuntimeError("deliberate failure")
+    _mini_stages(monkeypatch, boom)
+    messages = []
+    rep = report_mod.reproduce(tmp_path / "r", quick=True, progress=messages.append)
+    s = _summary(tmp_path / "r")
+    assert [st["status"] for st in s["stages"]] == ["done", "failed", "done"]
+    assert s["failures"][0]["stage"] == "boom"
+    assert "deliberate failure" in s["failures"][0]["error"]
+    md = (tmp_path / "r" / "report.md").read_text()
+    assert "Stage failed: boom" in md and "deliberate failure" in md
+    assert "structure.obsv_rank" in {e["key"] for e in rep.entries}   # the later stage ran
+    assert any("boom" in m and "failed" in m for m in messages)
+    # numbers no stage computed are still entries, honestly null
+    e = next(e for e in rep.entries if e["key"] == "table4.lqg.rms.head_acc_m_s2")
+    assert e["ridelab"] is None and e["verdict"] == "not computed"
+
+
+def test_an_interrupted_stage_leaves_the_earlier_files(tmp_path, monkeypatch):
+    def boom(ctx, report):
+        raise KeyboardInterrupt
+    _mini_stages(monkeypatch, boom)
+    with pytest.raises(KeyboardInterrupt):
+        report_mod.reproduce(tmp_path / "r", quick=True)
+    s = _summary(tmp_path / "r")
+    assert [st["status"] for st in s["stages"]] == ["done", "interrupted"]
+    assert (tmp_path / "r" / "tables" / "table4_passive.csv").exists()
+    e = next(e for e in s["entries"] if e["key"] == "table4.passive.rms.head_acc_m_s2")
+    assert e["ridelab"] is not None and math.isfinite(e["ridelab"])
+    assert "interrupted" in (tmp_path / "r" / "report.md").read_text()
+
+
+def test_stage_needing_a_failed_design_says_so(tmp_path, monkeypatch, params):
+    from ridelab.paper.stages.context import Context, StageMissing
+    from ridelab.paper.stages.control import stage_table4
+    ctx = Context(params=params, quick=True, out_dir=tmp_path)
+    with pytest.raises(StageMissing, match="did not complete"):
+        stage_table4(ctx, report_mod.Report(tmp_path))
+    assert np.isfinite(ctx.plant.A).all()
