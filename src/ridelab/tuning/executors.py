@@ -152,7 +152,7 @@ class DaskExecutor(Executor):
     """A Dask distributed cluster: ``scheduler`` address, or a new LocalCluster.
 
     ``processes``: LocalCluster workers as processes (True) or threads (False).
-    The shared data is scattered once per ``map_chunks`` call (broadcast to the workers).
+    The shared data is scattered (broadcast) once per shared object and reused.
     """
 
     kind = "dask"
@@ -162,6 +162,7 @@ class DaskExecutor(Executor):
         Client, LocalCluster = _import_distributed()
         self.scheduler = scheduler
         self._cluster = None
+        self._shared = None
         if scheduler is None:
             n = _check_workers(n_workers, "DaskExecutor")
             self._cluster = LocalCluster(n_workers=n, threads_per_worker=1,
@@ -179,7 +180,11 @@ class DaskExecutor(Executor):
         self.n_workers = max(1, len(self._client.scheduler_info().get("workers", {})))
 
     def map_chunks(self, fn, shared, chunks):
-        data = self._client.scatter(shared, broadcast=True)
+        if self._shared is None or self._shared[0] is not shared:
+            # scatter once per shared object (hash=False: a fresh key, so releasing an
+            # earlier future never cancels these tasks)
+            self._shared = (shared, self._client.scatter(shared, broadcast=True, hash=False))
+        data = self._shared[1]
         futures = [self._client.submit(fn, data, c, pure=False) for c in chunks]
         return self._client.gather(futures)
 

@@ -1,0 +1,230 @@
+"""GA tuning of the L2 weights: fitness (eqs 57-58), penalty, determinism across executors,
+exact resume, failure handling, checkpoints, the command functions."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from ridelab.controllers import evaluate
+from ridelab.controllers.l2 import PAPER_RHO, L2GainDesign
+from ridelab.errors import DataError, ParameterError
+from ridelab.models import signals as S
+from ridelab.tuning import commands
+from ridelab.tuning.checkpoint import load_checkpoint, load_result, write_json_atomic
+from ridelab.tuning.executors import (MissingDependencyError, ProcessExecutor, SerialExecutor,
+                                      DaskExecutor, split_chunks, worker_environment)
+from ridelab.tuning.ga import GAConfig, offspring, run_ga
+from ridelab.tuning.problem import (FAILED_PENALTY, FITNESS_INDICES, SearchBounds,
+                                    TuningProblem, evaluate_candidate, load_bounds)
+
+# A feasible design found by a 40 x 30 GA run with the paper's bounds (seed 1): every eq-55
+# ratio < 1 (fitness 7.294). Used as a known point of the feasible set.
+FEASIBLE_RHO = [1.0, 1.7542742022809363, 1.9777347180580194, 1.0000284854901713,
+                7816.706950408948, 9790.537067261503, 4.916130955098049, 13531.479766353445,
+                33642.70041367965]
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return TuningProblem(bounds="paper")
+
+
+@pytest.fixture(scope="module")
+def data(problem):
+    return problem.fitness_data()
+
+
+def _quiet(_line):
+    pass
+
+
+def _history_key(result):
+    return json.dumps(result["history"], sort_keys=True)
+
+
+# -- the problem -----------------------------------------------------------------------------
+def test_fast_fitness_equals_the_full_design_and_evaluation(problem, data):
+    rec = evaluate_candidate(data, PAPER_RHO)
+    plant = problem.plant()
+    ev = evaluate(plant, L2GainDesign(weights=PAPER_RHO).design(plant))
+    for name in S.TABLE4_INDICES + S.CONTROL_INPUTS:
+        # same gain (same Riccati call), same Lyapunov covariance: agreement to round-off
+        assert rec["rms"][name] == pytest.approx(ev.rms[name], rel=1e-7)
+    passive = problem.passive_rms()
+    f = sum(rec["rms"][n] / passive[n] for n in FITNESS_INDICES)          # eq (57)
+    assert rec["fitness"] == pytest.approx(f, rel=1e-12)
+    # the paper's rho on ridelab's plant: SWS and DTD far above passive -> eq (58) fails
+    assert not rec["feasible"]
+    assert rec["penalised"] >= len(FITNESS_INDICES)
+
+
+def test_penalty_ranks_feasible_below_infeasible_below_failed(data):
+    feas = evaluate_candidate(data, FEASIBLE_RHO)
+    assert feas["status"] == "ok" and feas["feasible"]
+    assert all(feas["rms"][n] < data.passive_rms[i] for n, i in
+               zip(FITNESS_INDICES, data.perf))
+    assert feas["penalised"] == feas["fitness"] < len(FITNESS_INDICES)
+    infeas = evaluate_candidate(data, PAPER_RHO)
+    failed = evaluate_candidate(data, [1.0] + [1e-8] * 8)
+    assert failed["status"].startswith("solver:") and failed["fitness"] is None
+    assert math.isfinite(failed["penalised"]) and failed["penalised"] == FAILED_PENALTY
+    assert feas["penalised"] < infeas["penalised"] < failed["penalised"]
+
+
+def test_force_budget_and_bandwidth_make_a_feasible_design_infeasible(problem, data):
+    rec = evaluate_candidate(data, FEASIBLE_RHO)
+    tight = TuningProblem(bounds="paper", force_budget_n=(1.0, 1.0)).fitness_data()
+    r2 = evaluate_candidate(tight, FEASIBLE_RHO)
+    assert not r2["feasible"]
+    expected_v = sum(rec["rms"][n] / 1.0 - 1.0 for n in S.CONTROL_INPUTS)
+    assert r2["violation"] == pytest.approx(expected_v, rel=1e-12)
+    bw = TuningProblem(bounds="paper", bandwidth_limit_hz=rec["bandwidth_hz"] / 2).fitness_data()
+    assert not evaluate_candidate(bw, FEASIBLE_RHO)["feasible"]
+    ok = TuningProblem(bounds="paper", bandwidth_limit_hz=rec["bandwidth_hz"] * 2).fitness_data()
+    assert evaluate_candidate(ok, FEASIBLE_RHO)["feasible"]
+
+
+def test_paper_bounds_do_not_contain_the_papers_rho():
+    inside = load_bounds("paper").contains(PAPER_RHO)
+    # seed paper Section 3.2: rho_2, rho_4, rho_6, rho_7, rho_8 fall outside the printed ranges
+    assert [i + 1 for i, ok in enumerate(inside) if not ok] == [2, 4, 6, 7, 8]
+    assert all(load_bounds("wide").contains(PAPER_RHO))
+
+
+def test_bounds_errors_and_files(tmp_path):
+    with pytest.raises(ParameterError, match="'lower' parameter of SearchBounds"):
+        SearchBounds((1.0,) * 8, (2.0,) * 9)
+    with pytest.raises(ParameterError, match="upper >= lower"):
+        SearchBounds((2.0,) * 9, (1.0,) * 9)
+    with pytest.raises(ParameterError, match="'bounds' parameter of load_bounds"):
+        load_bounds("nonexistent-set")
+    f = tmp_path / "b.toml"
+    f.write_text("lower = [1,1,1,1,1,1,1,1,1]\nupper = [1,10,10,10,10,10,10,10,10]\n")
+    b = load_bounds(str(f))
+    assert b.free.sum() == 8 and b.upper[1] == 10.0
+    with pytest.raises(ParameterError, match="force_budget_n"):
+        TuningProblem(force_budget_n=(100.0,))
+    with pytest.raises(ParameterError, match="population"):
+        GAConfig(population=5)
+
+
+# -- the algorithm ---------------------------------------------------------------------------
+def test_offspring_stay_in_the_unit_box_and_depend_only_on_the_rng():
+    X = np.random.default_rng(0).uniform(size=(10, 8))
+    cfg = GAConfig(population=10)
+    a = offspring(X, cfg, np.random.default_rng(5))
+    b = offspring(X, cfg, np.random.default_rng(5))
+    assert np.array_equal(a, b) and a.min() >= 0 and a.max() <= 1
+    assert not np.array_equal(a, X)
+
+
+def test_split_chunks_keeps_order():
+    items = list(range(11))
+    chunks = split_chunks(items, 4)
+    assert [x for c in chunks for x in c] == items and len(chunks) == 4
+
+
+def test_same_seed_same_result_serial_processes_and_dask(problem):
+    cfg = GAConfig(population=8, generations=2, seed=11)
+    serial = run_ga(problem, cfg, SerialExecutor(), progress=_quiet)
+    with ProcessExecutor(2) as ex:
+        env = ex._pool.submit(worker_environment).result()
+        procs = run_ga(problem, cfg, ex, progress=_quiet)
+    assert env["OPENBLAS_NUM_THREADS"] == "1" and env["OMP_NUM_THREADS"] == "1"
+    with DaskExecutor(n_workers=2, processes=True) as dx:
+        dask = run_ga(problem, cfg, dx, progress=_quiet)
+    assert serial["best"]["rho"] == procs["best"]["rho"] == dask["best"]["rho"]
+    assert _history_key(serial) == _history_key(procs) == _history_key(dask)
+    assert serial["n_evaluations"] == 8 * 3
+    other = run_ga(problem, GAConfig(population=8, generations=2, seed=12), progress=_quiet)
+    assert other["best"]["rho"] != serial["best"]["rho"]
+
+
+def test_missing_dask_gives_a_polite_error(monkeypatch):
+    import builtins
+    real = builtins.__import__
+
+    def fake(name, *a, **k):
+        if name == "distributed" or name.startswith("distributed."):
+            raise ImportError("No module named 'distributed'")
+        return real(name, *a, **k)
+
+    monkeypatch.setattr(builtins, "__import__", fake)
+    with pytest.raises(MissingDependencyError, match=r"pip install \"ridelab\[dask\]\""):
+        DaskExecutor(n_workers=1)
+
+
+def test_interrupted_and_resumed_run_equals_uninterrupted(problem, tmp_path):
+    cfg = GAConfig(population=8, generations=4, seed=3)
+    full = run_ga(problem, cfg, out_dir=tmp_path / "full", progress=_quiet)
+
+    def stop_after_2(summary):
+        if summary["generation"] == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_ga(problem, cfg, out_dir=tmp_path / "cut", progress=_quiet, callback=stop_after_2)
+    cp = load_checkpoint(tmp_path / "cut")
+    assert cp["state"]["generation"] == 2 and not (tmp_path / "cut" / "result.json").exists()
+    resumed = run_ga(problem, cfg, out_dir=tmp_path / "cut", resume=True, progress=_quiet)
+    assert resumed["best"] == full["best"]
+    assert _history_key(resumed) == _history_key(full)
+    assert load_result(tmp_path / "cut")["best"]["rho"] == full["best"]["rho"]
+    # a changed problem cannot resume this run
+    with pytest.raises(ParameterError, match="problem.force_budget_n"):
+        run_ga(TuningProblem(bounds="paper", force_budget_n=(300.0, 400.0)), cfg,
+               out_dir=tmp_path / "cut", resume=True, progress=_quiet)
+
+
+def test_failed_designs_are_penalised_and_counted_not_raised():
+    # weights 1e-8..1e-6 on 8 outputs against rho_1 = 1: the game Hamiltonian is on the
+    # imaginary axis for these (seen: every candidate fails with status imaginary_axis)
+    bad = SearchBounds((1.0,) + (1e-8,) * 8, (1.0,) + (1e-7,) * 8, name="bad")
+    res = run_ga(TuningProblem(bounds=bad), GAConfig(population=4, generations=1, seed=0),
+                 progress=_quiet)
+    n_failed = sum(res["failure_counts"].values())
+    assert n_failed >= 1 and all(k.startswith(("solver:", "runtime:", "linalg:"))
+                                 for k in res["failure_counts"])
+    assert sum(sum(h["failed_in_generation"].values()) for h in res["history"]) == n_failed
+    assert all(math.isfinite(h["best_penalised"]) for h in res["history"])
+
+
+def test_progress_checkpoint_json_and_versions(problem, tmp_path):
+    lines = []
+    res = run_ga(problem, GAConfig(population=4, generations=1, seed=0), out_dir=tmp_path,
+                 progress=lines.append)
+    assert len(lines) == 2 and "generation 1/1" in lines[1] and "evaluations 8" in lines[1]
+    raw = json.loads((tmp_path / "result.json").read_text())
+    assert raw["seed"] == 0 and raw["versions"]["numpy"] == np.__version__
+    assert len(raw["history"]) == 2 and "fitness_spread" in raw["history"][1]
+    assert set(raw["best"]["rms"]) >= set(S.TABLE4_INDICES)
+    assert res["best"]["rho"] == raw["best"]["rho"]
+    with pytest.raises(ValueError):
+        write_json_atomic(tmp_path / "x.json", {"a": float("nan")})
+    assert not (tmp_path / "x.json").exists()
+    assert not list(tmp_path.glob(".x.json.*"))          # no temp file left behind
+    (tmp_path / "bad").mkdir()
+    (tmp_path / "bad" / "result.json").write_text("{}")
+    with pytest.raises(DataError, match="not a ridelab tuning file"):
+        load_result(tmp_path / "bad")
+
+
+def test_commands_tune_resume_analyze_design(tmp_path):
+    out = tmp_path / "run"
+    s = commands.tune(str(out), generations=1, population=4, seed=2, workers=1,
+                      bounds="paper", force_budget_n="265.79,390.68", progress=False)
+    assert s["force_budget_n"] == [265.79, 390.68] and len(s["table4_rms"]) == 12
+    assert s["eq58_holds"] in (True, False) and s["force_budget_holds"] in (True, False)
+    with pytest.raises(ParameterError, match="--resume"):
+        commands.tune(str(out), generations=1, population=4, progress=False)
+    s2 = commands.tune(resume_dir=str(out), generations=2, workers=1, progress=False)
+    assert s2["generations_completed"] == 2 and s2["n_evaluations"] == 12
+    a = commands.analyze_tuned(str(out))
+    d = commands.design_l2_from(str(out))
+    assert a["weights"] == d["weights"] == s2["best_rho"]
+    assert a["evaluation"]["rms"]["head_acc_m_s2"] == pytest.approx(
+        s2["table4_rms"]["head_acc_m_s2"], rel=1e-7)
+    with pytest.raises(ParameterError, match="--force-budget"):
+        commands.parse_force_budget("265")
