@@ -186,3 +186,29 @@ def test_simulate_interrupt_keeps_finished_seeds(capsys, tmp_path, monkeypatch):
     data = json.loads(out)
     assert data["interrupted"] and len(data["seeds"]) == len(calls[0]) < 40
     assert path.exists()
+
+
+def test_estimate_compares_kf_and_akf(capsys):
+    code, out, _ = run(capsys, "estimate", "--seeds", "1", "--duration", "5", "--json")
+    data = json.loads(out)
+    assert code == 0
+    for sig in ("body_acc_front_m_s2", "head_acc_m_s2", "pitch_acc_rad_s2"):
+        assert set(data["signals"][sig]) == {"kf", "akf"}
+
+
+def test_estimate_forgetting_sweep(capsys):
+    code, out, _ = run(capsys, "estimate", "--sweep-forgetting", "0.95:0.99:0.02", "--seeds",
+                       "1", "--duration", "5", "--json")
+    data = json.loads(out)
+    assert code == 0 and [r["b"] for r in data["rows"]] == [0.95, 0.97, 0.99]
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["estimate", "--scenario", "foo"], "'name' parameter of scenario"),
+    (["estimate", "--sweep-forgetting", "0.9:1.2:0.1"], "--sweep-forgetting"),
+    (["estimate", "--controller", "lqg"], "--controller"),
+    (["estimate", "--seeds", "0"], "--seeds"),
+])
+def test_estimate_bad_input(capsys, argv, needle):
+    code, _, err = run(capsys, *argv)
+    assert code == 2 and needle in err and err.count("\n") == 1

@@ -238,6 +238,59 @@ def cmd_simulate(args) -> int:
     return EXIT_INTERRUPTED if interrupted is not None else 0
 
 
+def _parse_grid(text: str) -> list[float]:
+    """'0.80:0.99:0.01' -> [0.80, 0.81, ..., 0.99] (inclusive)."""
+    import numpy as np
+    try:
+        lo, hi, step = (float(x) for x in text.split(":"))
+    except ValueError:
+        raise ParameterError("ridelab estimate", "--sweep-forgetting", "START:STOP:STEP, e.g. "
+                             "0.80:0.99:0.01", text) from None
+    if not (0 < lo <= hi < 1 and step > 0):
+        raise ParameterError("ridelab estimate", "--sweep-forgetting", "0 < START <= STOP < 1 "
+                             "and STEP > 0", text)
+    return [float(b) for b in np.round(np.arange(lo, hi + step / 2, step), 10)]
+
+
+def cmd_estimate(args) -> int:
+    from .controllers import OutputFeedback
+    from .estimation import KalmanFilter, SageHusaFilter
+    from .estimation.control import simulate_estimate_feedback
+    from .estimation.tables import compare_filters, forgetting_search
+    params = _load_params(args)
+    controller = _controller(args.controller, params)
+    if isinstance(controller, OutputFeedback):
+        raise ParameterError("ridelab estimate", "--controller", "passive, l2 or a saved state "
+                             "feedback (the LQG carries its own filter)", args.controller)
+    plant = _plant_for(controller, params)
+    if args.seeds < 1:
+        raise ParameterError("ridelab estimate", "--seeds", "an integer >= 1", args.seeds)
+    common = dict(seeds=args.seeds, duration_s=args.duration, sensor_noise=args.sensors)
+    if args.sweep_forgetting:
+        grid = _parse_grid(args.sweep_forgetting)
+        _say(f"forgetting-factor search over {len(grid)} values, {args.seeds} seed(s) ...")
+        out = forgetting_search(plant, controller, grid=grid, scenario=args.scenario, **common)
+        text = "\n".join(f"b = {r['b']:.2f}  J = {r['J']['mean']:.3f} +- {r['J']['std']:.3f}"
+                         for r in out["rows"]) + f"\nbest b = {out['best_b']:.2f}"
+    elif args.control_from_estimate:
+        modes = ("passive", "full_state", args.filter)
+        out = simulate_estimate_feedback(plant, controller, modes=modes, scenario=args.scenario,
+                                         forgetting=args.forgetting, **common)
+        text = json.dumps(out, indent=1, default=_json_default)
+    else:
+        filters = {"kf": KalmanFilter()}
+        if args.filter == "akf":
+            filters["akf"] = SageHusaFilter(forgetting=args.forgetting)
+        out = compare_filters(plant, controller, scenario=args.scenario, filters=filters,
+                              **common)
+        rows = [f"{sig:22s} " + "  ".join(f"{f} {v['mean']:.4g}" for f, v in d.items())
+                for sig, d in out["signals"].items()]
+        text = (f"mean |estimate - truth| over {args.seeds} seed(s), scenario "
+                f"{args.scenario}:\n" + "\n".join(rows))
+    _emit(out, args.json, text)
+    return 0
+
+
 def cmd_reproduce(args) -> int:
     from .paper.report import reproduce
     params = _load_params(args)
@@ -322,6 +375,29 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--quiet", action="store_true", help="no progress messages")
     m.add_argument("--json", action="store_true")
     m.set_defaults(func=cmd_simulate)
+
+    e = sub.add_parser("estimate", help="Kalman and Sage-Husa adaptive Kalman estimation from "
+                       "the six measurements of eq (74)")
+    _add_params_options(e)
+    e.add_argument("--controller", default="l2", help="passive | l2 (default) | FILE (a saved "
+                   "state feedback)")
+    e.add_argument("--filter", choices=["kf", "akf"], default="akf",
+                   help="akf (default: compared with the kf) or kf alone")
+    e.add_argument("--forgetting", type=float, default=0.98, help="AKF forgetting factor b "
+                   "(default 0.98, the paper's choice)")
+    e.add_argument("--scenario", default="nominal", help="noise scenario: nominal, "
+                   "variance_step, variance_ramp, misspecified_low, misspecified_high, "
+                   "dropout, stuck, spikes")
+    e.add_argument("--sensors", default="paper_inferred", help="sensor-noise grade: "
+                   "paper_inferred (default, inferred from Table 6) or realistic")
+    e.add_argument("--seeds", type=int, default=3, help="independent runs (default 3)")
+    e.add_argument("--duration", type=float, default=30.0, help="[s] per run (default 30)")
+    e.add_argument("--sweep-forgetting", metavar="START:STOP:STEP",
+                   help="Table 5: J of eq (95) over a grid of b, e.g. 0.80:0.99:0.01")
+    e.add_argument("--control-from-estimate", action="store_true",
+                   help="simulate u = K x_hat (Figure 1) beside full-state feedback and passive")
+    e.add_argument("--json", action="store_true")
+    e.set_defaults(func=cmd_estimate)
 
     r = sub.add_parser("reproduce", help="the paper's tables beside ridelab's (report folder)")
     _add_params_options(r)
