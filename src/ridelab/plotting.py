@@ -39,9 +39,21 @@ def display_scale(signal: str) -> tuple[float, str]:
     return 1.0, unit
 
 
+#: Descriptions of derived signals the report plots beside the model's own.
+DERIVED_DESCRIPTIONS = {
+    "current_front_a": "front drive current", "current_rear_a": "rear drive current",
+    "current_a": "drive current", "power_front_w": "front actuator power",
+    "power_rear_w": "rear actuator power",
+}
+
+
+def _describe(signal: str) -> str:
+    return SIGNAL_DESCRIPTIONS.get(signal) or DERIVED_DESCRIPTIONS.get(signal, signal)
+
+
 def _label(signal: str) -> str:
     _, unit = display_scale(signal)
-    return f"{SIGNAL_DESCRIPTIONS.get(signal, signal)} [{unit}]"
+    return f"{_describe(signal)} [{unit}]"
 
 
 def _series(curves: Mapping[str, object], n: int | None, owner: str) -> dict[str, np.ndarray]:
@@ -74,7 +86,7 @@ def plot_time_histories(ax, time_s, curves: Mapping[str, object], signal: str,
         ax.axvspan(window_s[0], window_s[1], color="0.85", zorder=0, label="window")
     ax.set_xlabel("time [s]")
     ax.set_ylabel(_label(signal))
-    ax.set_title(title or SIGNAL_DESCRIPTIONS.get(signal, signal))
+    ax.set_title(title or _describe(signal))
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small", loc="upper right")
     return ax
@@ -105,7 +117,7 @@ def plot_psd(ax, f_hz, curves: Mapping[str, object], signal: str, f_max_hz: floa
         ax.set_yscale("log")
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel(f"PSD [({unit})^2/Hz]")
-    ax.set_title(title or f"PSD of {SIGNAL_DESCRIPTIONS.get(signal, signal)}")
+    ax.set_title(title or f"PSD of {_describe(signal)}")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize="small")
     return ax
@@ -125,7 +137,7 @@ def plot_frequency_response(ax, f_hz, curves: Mapping[str, object], signal: str,
         ax.loglog(f, h * scale, label=str(label))
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel(f"|H| [{unit} per unit {input_label}]")
-    ax.set_title(title or f"{input_label} -> {SIGNAL_DESCRIPTIONS.get(signal, signal)}")
+    ax.set_title(title or f"{input_label} -> {_describe(signal)}")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize="small")
     return ax
@@ -224,7 +236,7 @@ def plot_window_comparison(ax, time_a_s, a, time_b_s, b, signal: str,
         ax.plot(t[m], y[m] * scale, linewidth=0.8, label=f"{label} (RMS {r * scale:.4g})")
     ax.set_xlabel("time [s]")
     ax.set_ylabel(_label(signal))
-    ax.set_title(f"{SIGNAL_DESCRIPTIONS.get(signal, signal)}, {lo:g}-{hi:g} s")
+    ax.set_title(f"{_describe(signal)}, {lo:g}-{hi:g} s")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small")
     return ax

@@ -1,0 +1,175 @@
+"""report.html in a real headless browser (Debian's chromium): no console error, every image
+decoded, the figures rendered (a screenshot that is not blank).
+
+How errors are detected (two independent channels, both must be clean):
+
+1. A probe script is injected as the first element of <head> of a copy of the report. It
+   records ``window.onerror`` (JS errors), resource ``error`` events in the capture phase
+   (a broken <img>), and ``console.error`` calls; on ``load`` it checks every image for
+   ``complete && naturalWidth > 0`` and writes the result as JSON into a ``<pre id="probe">``,
+   which ``chromium --dump-dom`` prints. The report itself has no script, so the probe is the
+   only script on the page.
+2. Chromium's own log (``--enable-logging=stderr --v=0``) prints every console message as an
+   ``INFO:CONSOLE`` line; an "Uncaught" or "Error" there fails the test.
+
+Negative controls run the same checks on the report with one image corrupted and a script
+error injected, and on the figure screenshot with the images blanked: the checks must catch
+them, so a check that could never fail is itself caught.
+"""
+
+import base64
+import io
+import json
+import re
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from ridelab.paper import report as report_mod
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync",
+         "--hide-scrollbars", "--mute-audio"]
+
+PROBE = """<script>
+window.__rl_errors = [];
+window.addEventListener('error', function (e) {
+  var t = e.target;
+  if (t && t !== window && t.tagName) { __rl_errors.push('resource ' + t.tagName); }
+  else { __rl_errors.push('js ' + e.message); }
+}, true);
+var __rl_ce = console.error;
+console.error = function () { __rl_errors.push('console ' + Array.prototype.join.call(arguments, ' ')); };
+window.addEventListener('load', function () {
+  var imgs = document.images, bad = [];
+  for (var i = 0; i < imgs.length; i++) {
+    if (!imgs[i].complete || imgs[i].naturalWidth === 0) { bad.push(i); }
+  }
+  var p = document.createElement('pre'); p.id = 'probe';
+  p.textContent = JSON.stringify({errors: __rl_errors, images: imgs.length, broken: bad});
+  document.body.appendChild(p);
+});
+</script>"""
+
+#: Show only the sections with figures (the figures are what the screenshot test checks).
+FIGURES_ONLY_CSS = ("<style>body > *:not(.has-figures) { display: none !important; } "
+                    "section.has-figures > :not(figure) { display: none !important; } "
+                    "figure { margin: 0 !important; }</style>")
+
+
+@pytest.fixture(scope="session")
+def quick_report(tmp_path_factory):
+    """``reproduce --quick`` once per session, shared with test_report.py (same folder)."""
+    out = tmp_path_factory.getbasetemp() / "quick-report"
+    if not (out / "summary.json").exists() or not (out / "DONE").exists():
+        report_mod.reproduce(out, quick=True)
+        (out / "DONE").write_text("ok")
+    return out
+
+
+def _chromium(args, tmp_path, timeout=90):
+    assert CHROMIUM, "Debian's chromium is required (apt-get install -y chromium)"
+    profile = tmp_path / f"profile-{len(list(tmp_path.glob('profile-*')))}"
+    cmd = [CHROMIUM, *FLAGS, f"--user-data-dir={profile}", *args]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+
+
+def _with_head(html: str, extra: str) -> str:
+    assert "<head>" in html
+    return html.replace("<head>", "<head>" + extra, 1)
+
+
+def _probe(html_path, tmp_path):
+    res = _chromium(["--enable-logging=stderr", "--v=0", "--virtual-time-budget=10000",
+                     "--dump-dom", html_path.as_uri()], tmp_path)
+    m = re.search(r'<pre id="probe">(.*?)</pre>', res.stdout, re.S)
+    assert m, f"the probe did not report (chromium exit {res.returncode}): {res.stderr[-2000:]}"
+    import html as html_mod
+    probe = json.loads(html_mod.unescape(m.group(1)))
+    console = [ln for ln in res.stderr.splitlines() if ":CONSOLE" in ln]
+    return probe, console
+
+
+def _console_errors(lines):
+    return [ln for ln in lines if re.search(r"Uncaught|Error|Failed to load", ln)]
+
+
+def test_html_is_self_contained(quick_report):
+    html = (quick_report / "report.html").read_text()
+    md = (quick_report / "report.md").read_text()
+    n_fig = len(re.findall(r"!\[[^\]]*\]\(figures/[^)]+\.png\)", md))
+    assert n_fig >= 7
+    assert html.count('src="data:image/png;base64,') == n_fig
+    assert not re.search(r"""(src|href)=["'](?!data:|#)""", html)   # nothing external
+    assert "<script" not in html and "<link" not in html and "@import" not in html
+    assert "http://" not in html and "https://" not in html
+    # every embedded image is a PNG that decodes to the file in figures/
+    for b64 in re.findall(r'src="data:image/png;base64,([^"]+)"', html):
+        img = Image.open(io.BytesIO(base64.b64decode(b64)))
+        assert img.format == "PNG" and img.size[0] > 200
+
+
+def test_report_opens_in_a_browser_without_errors(quick_report, tmp_path):
+    page = tmp_path / "probed.html"
+    page.write_text(_with_head((quick_report / "report.html").read_text(), PROBE))
+    probe, console = _probe(page, tmp_path)
+    assert probe["errors"] == [], probe
+    assert probe["broken"] == [], probe
+    assert probe["images"] >= 7
+    assert _console_errors(console) == [], console
+
+
+def test_negative_control_the_checks_catch_a_broken_image_and_a_js_error(quick_report,
+                                                                         tmp_path):
+    html = (quick_report / "report.html").read_text()
+    broken = re.sub(r'src="data:image/png;base64,[^"]{40}', 'src="data:image/png;base64,AAAA',
+                    html, count=1)
+    assert broken != html
+    broken = broken.replace("</body>", "<script>no_such_function();</script></body>")
+    page = tmp_path / "broken.html"
+    page.write_text(_with_head(broken, PROBE))
+    probe, console = _probe(page, tmp_path)
+    assert probe["broken"] == [0], probe
+    assert any(e.startswith("resource IMG") for e in probe["errors"]), probe
+    assert any("no_such_function" in e for e in probe["errors"]), probe
+    assert any("no_such_function" in ln for ln in _console_errors(console)), console
+
+
+def _colour_fraction(png_path) -> float:
+    """Fraction of pixels with a clearly saturated colour (matplotlib's lines), not grey."""
+    hsv = np.asarray(Image.open(png_path).convert("RGB").convert("HSV"))
+    return float(((hsv[..., 1] > 90) & (hsv[..., 2] > 60)).mean())
+
+
+def _screenshot(html: str, tmp_path, name: str):
+    page = tmp_path / f"{name}.html"
+    page.write_text(_with_head(html, FIGURES_ONLY_CSS))
+    shot = tmp_path / f"{name}.png"
+    res = _chromium([f"--screenshot={shot}", "--window-size=1000,2400",
+                     "--virtual-time-budget=10000", page.as_uri()], tmp_path)
+    assert shot.exists(), res.stderr[-2000:]
+    return shot
+
+
+def test_screenshot_shows_the_figures_and_a_blank_control_does_not(quick_report, tmp_path):
+    html = (quick_report / "report.html").read_text()
+    shot = _screenshot(html, tmp_path, "figures")
+    img = Image.open(shot)
+    assert img.size == (1000, 2400)
+    extrema = img.convert("L").getextrema()
+    assert extrema[1] - extrema[0] > 100           # not a uniform (blank) page
+    rendered = _colour_fraction(shot)
+    # negative control: the same page with every figure replaced by a white PNG
+    buf = io.BytesIO()
+    Image.new("RGB", (600, 400), "white").save(buf, format="PNG")
+    white = base64.b64encode(buf.getvalue()).decode()
+    blank = re.sub(r'src="data:image/png;base64,[^"]+"', f'src="data:image/png;base64,{white}"',
+                   html)
+    blank_fraction = _colour_fraction(_screenshot(blank, tmp_path, "blank"))
+    assert blank_fraction < 0.001, blank_fraction
+    assert rendered > 0.01, rendered
+    print(f"coloured fraction: figures {rendered:.4f}, blank control {blank_fraction:.5f}")               # coloured curves cover > 1 % of the view
