@@ -173,7 +173,7 @@ def sweep(road_classes: Sequence[str] = ("A", "B", "C"),
           tuned_dir: str | None = None, tuned_rho: Sequence[float] | None = None,
           workers: int | None = 1, scheduler: str | None = None,
           params: Parameters | None = None, csv_path: str | None = None,
-          redesign: bool = False) -> dict[str, Any]:
+          redesign: bool = True) -> dict[str, Any]:
     """``ridelab sweep``: the tidy table as records (and written to ``csv_path``)."""
     from .sweep import run_sweep
     if tuned_dir is not None:

@@ -2,12 +2,15 @@
 
 Controllers (names): ``passive``; ``lqg`` (the driverless LQG baseline,
 :class:`ridelab.controllers.LQGDesign`); ``l2_paper`` (L2 state feedback with the paper's rho);
-``l2_tuned`` (L2 with a tuned rho, e.g. from a GA result). Every controller is designed ONCE
-on the nominal parameters (``params``, default the paper's class B at 20 m/s), as a real
-controller would be, and evaluated in every scenario (``redesign=True`` designs it for each
-scenario instead). A linear loop's RMS scales with the square root of the road roughness, so
-the class changes the numbers but not the ratios; the speed changes both (road cutoff,
-rear-wheel delay).
+``l2_tuned`` (L2 with a tuned rho, e.g. from a GA result). By default (``redesign=True``)
+every controller is designed for each scenario's road (the same rho / LQG weights), because
+the full-state L2 gain feeds back the road and Padé states, and the model's Padé states are
+scaled by the road's shaping gain (``road_rear_m``' = g * pade_1 + ...), so one gain means a
+different feedback on another road class or speed. ``redesign=False`` designs once on the
+nominal ``params`` (the paper's class B at 20 m/s) and applies that gain everywhere (state
+coordinates as the model defines them). With redesign, the L2 and passive RMS scale exactly
+with sqrt(roughness) between classes (ratios to passive unchanged); the LQG does not (its
+Kalman filter weighs road noise against fixed sensor noise).
 
 The table has one row per (road class, speed, controller, signal): columns ``road_class``,
 ``speed_m_s``, ``controller``, ``signal``, ``unit``, ``rms``, ``passive_rms``,
@@ -102,7 +105,7 @@ def run_sweep(road_classes: Sequence[str] = ("A", "B", "C"),
               speeds_m_s: Sequence[float] = (10.0, 20.0, 30.0),
               controllers: Sequence[str] = ("passive", "lqg", "l2_paper"),
               tuned_rho: Sequence[float] | None = None, params: Parameters | None = None,
-              executor: Executor | None = None, redesign: bool = False):
+              executor: Executor | None = None, redesign: bool = True):
     """The sweep as a tidy :class:`pandas.DataFrame` (columns :data:`COLUMNS`), rows ordered
     by road class, speed, controller, signal (the order of the arguments)."""
     import pandas as pd

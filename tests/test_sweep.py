@@ -1,0 +1,100 @@
+"""Scenario sweeps: tidy table, physics of the scenarios, executors agree, errors."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from ridelab.controllers import evaluate
+from ridelab.controllers.l2 import PAPER_RHO, L2GainDesign
+from ridelab.errors import ParameterError
+from ridelab.models import driver_seat_half_car
+from ridelab.models import signals as S
+from ridelab.params import paper_parameters
+from ridelab.tuning import commands
+from ridelab.tuning.executors import ProcessExecutor
+from ridelab.tuning.sweep import COLUMNS, run_sweep
+
+
+@pytest.fixture(scope="module")
+def table():
+    return run_sweep(["B", "C"], [20.0, 30.0], ["passive", "lqg", "l2_paper", "l2_tuned"],
+                     tuned_rho=PAPER_RHO)
+
+
+def test_table_is_tidy_and_complete(table):
+    assert tuple(table.columns) == COLUMNS
+    n_sig = len(S.TABLE4_INDICES) + 2
+    assert len(table) == 2 * 2 * 4 * n_sig
+    assert (table["status"] == "ok").all()
+    keys = ["road_class", "speed_m_s", "controller", "signal"]
+    assert not table.duplicated(keys).any()
+    pas = table[table.controller == "passive"]
+    ratios = pas[~pas.signal.isin(S.CONTROL_INPUTS)]["ratio_to_passive"]
+    assert np.allclose(ratios.astype(float), 1.0, rtol=0, atol=0)
+    assert (pas[pas.signal.isin(S.CONTROL_INPUTS)]["rms"] == 0).all()
+    # the same rho designed twice: the tuned and the paper L2 rows coincide
+    a = table[table.controller == "l2_paper"]["rms"].to_numpy()
+    b = table[table.controller == "l2_tuned"]["rms"].to_numpy()
+    assert np.array_equal(a, b)
+
+
+def test_nominal_scenario_matches_a_direct_evaluation(table):
+    plant = driver_seat_half_car(paper_parameters(), rear_delay="pade")
+    ev = evaluate(plant, L2GainDesign(weights=PAPER_RHO).design(plant))
+    row = table[(table.road_class == "B") & (table.speed_m_s == 20.0)
+                & (table.controller == "l2_paper")].set_index("signal")
+    for sig in S.TABLE4_INDICES:
+        assert row.loc[sig, "rms"] == pytest.approx(ev.rms[sig], rel=1e-12)
+
+
+def test_road_class_scales_rms_by_sqrt_roughness(table):
+    # ISO 8608: class C has 4x the roughness Gd(n0) of class B; the road noise gain scales by
+    # sqrt(4) = 2. Passive and the (redesigned) L2 loops are linear in it: RMS x 2 exactly
+    # (the L2 gain is invariant to scaling w; the Padé states rescale by a similarity), so
+    # their ratios to passive are unchanged. Tolerance 1e-5: gamma_min is found to rtol 1e-7
+    # per design and the central gain at 1.01 gamma_min amplifies it (seen: 1.3e-6).
+    lin = table[table.controller.isin(["passive", "l2_paper"])]
+    b = lin[lin.road_class == "B"].set_index(["speed_m_s", "controller", "signal"])
+    c = lin[lin.road_class == "C"].set_index(["speed_m_s", "controller", "signal"])
+    nz = b["rms"] > 0
+    assert np.allclose(c["rms"][nz] / b["rms"][nz], 2.0, rtol=1e-5, atol=0)
+    r_b = b["ratio_to_passive"].dropna().astype(float)
+    assert np.allclose(r_b, c["ratio_to_passive"].loc[r_b.index].astype(float), rtol=1e-5)
+    passive = table[table.controller == "passive"]
+    pb = passive[passive.road_class == "B"]["rms"].to_numpy()
+    pc = passive[passive.road_class == "C"]["rms"].to_numpy()
+    assert np.allclose(pc[pb > 0] / pb[pb > 0], 2.0, rtol=1e-9)
+
+
+def test_processes_give_the_same_table(table):
+    with ProcessExecutor(2) as ex:
+        t2 = run_sweep(["B", "C"], [20.0, 30.0], ["passive", "lqg", "l2_paper", "l2_tuned"],
+                       tuned_rho=PAPER_RHO, executor=ex)
+    pd.testing.assert_frame_equal(table, t2)
+
+
+def test_redesign_per_scenario_changes_only_other_speeds():
+    fixed = run_sweep(["B"], [20.0, 10.0], ["l2_paper"], redesign=False)
+    red = run_sweep(["B"], [20.0, 10.0], ["l2_paper"], redesign=True)
+    at20 = fixed.speed_m_s == 20.0
+    assert np.array_equal(fixed[at20]["rms"].to_numpy(), red[at20]["rms"].to_numpy())
+    assert not np.allclose(fixed[~at20]["rms"], red[~at20]["rms"])
+
+
+def test_errors_and_command_output(tmp_path):
+    with pytest.raises(ParameterError, match="road_classes"):
+        run_sweep(["Z"], [20.0], ["passive"])
+    with pytest.raises(ParameterError, match="speeds_m_s"):
+        run_sweep(["B"], [-1.0], ["passive"])
+    with pytest.raises(ParameterError, match="controllers"):
+        run_sweep(["B"], [20.0], ["pid"])
+    with pytest.raises(ParameterError, match="tuned_rho"):
+        run_sweep(["B"], [20.0], ["l2_tuned"])
+    csv = tmp_path / "s.csv"
+    out = commands.sweep(["A"], [15.0], ["passive", "l2_paper"], csv_path=str(csv))
+    back = pd.read_csv(csv)
+    assert list(back.columns) == out["columns"] and len(back) == len(out["rows"]) == 28
+    assert all(r["ratio_to_passive"] is None or math.isfinite(r["ratio_to_passive"])
+               for r in out["rows"])
