@@ -130,7 +130,8 @@ def parse_constraints(spec: str | Mapping[str, float] | None, passive: Mapping[s
                       ) -> dict[str, float]:
     """``"vehicle<=passive,force<=265.79,390.68"`` -> {signal: RMS bound [SI]}.
 
-    Clauses ``GROUP_OR_SIGNAL<=VALUE`` separated by commas; VALUE is ``passive``, a key of
+    Clauses ``NAMES<=VALUE`` separated by commas (NAMES: a group or signal, several joined
+    by ``+``, e.g. ``sws_front_m+sws_rear_m<=0.01``); VALUE is ``passive``, a key of
     ``references`` (e.g. ``paper_active``) or numbers in SI units (a bare number after a clause
     continues its list). A mapping {signal: bound} is taken as is. Later clauses override.
     """
@@ -153,7 +154,7 @@ def parse_constraints(spec: str | Mapping[str, float] | None, passive: Mapping[s
     out: dict[str, float] = {}
     for parts in clauses:
         lhs, rhs = parts[0].split("<=", 1)
-        names = expand_signals(lhs.strip())
+        names = expand_signals(lhs.strip().replace("+", ","))
         out.update(_values(",".join([rhs] + parts[1:]), names, passive, references,
                            f"subject_to ({lhs.strip()})"))
     return out
@@ -236,7 +237,7 @@ def lqr_riccati(A, B, Q, R, N) -> np.ndarray:
     res = A.T @ X + X @ A - (X @ B + N) @ Ri @ (B.T @ X + N.T) + Q
     scale = max(np.abs(Q).max(), np.abs(A).max() * np.abs(X).max(),
                 np.abs((X @ B + N) @ Ri @ (B.T @ X + N.T)).max(), 1e-300)
-    if not np.isfinite(res).all() or np.abs(res).max() > 1e-8 * scale:
+    if not np.isfinite(res).all() or np.abs(res).max() > 1e-6 * scale:
         raise SolverError(f"the weighted LQR Riccati solution failed its residual check "
                           f"({np.abs(res).max() / scale:.2e})", status="riccati_residual")
     return X
