@@ -198,8 +198,10 @@ def plot_bias_bars(ax, labels: Sequence[str], biases: Mapping[str, object],
     return plot_bar_comparison(ax, labels, biases, ylabel, title, log=True)
 
 
-def plot_convergence(ax, generation, best, mean=None, title: str = "GA convergence"):
-    """Best (and optionally mean) fitness per generation of a genetic algorithm."""
+def plot_convergence(ax, generation, best, mean=None, title: str = "GA convergence",
+                     logy: bool = True):
+    """Best (and optionally mean) fitness per generation of a genetic algorithm; log scale
+    when every value is positive and ``logy``."""
     _check_ax(ax, "plot_convergence")
     g = np.asarray(generation, dtype=float).ravel()
     ax.plot(g, _series({"best": best}, g.size, "plot_convergence")["best"], "o-", ms=3,
@@ -207,6 +209,9 @@ def plot_convergence(ax, generation, best, mean=None, title: str = "GA convergen
     if mean is not None:
         ax.plot(g, _series({"mean": mean}, g.size, "plot_convergence")["mean"], ".--",
                 label="population mean")
+    values = [ln.get_ydata() for ln in ax.get_lines()]
+    if logy and all(np.all(np.asarray(v, float)[np.isfinite(v)] > 0) for v in values):
+        ax.set_yscale("log")
     ax.set_xlabel("generation")
     ax.set_ylabel("fitness (eq 57)")
     ax.set_title(title)

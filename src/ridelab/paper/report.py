@@ -173,6 +173,7 @@ def reproduce(out_dir: str | os.PathLike = "ridelab-report", quick: bool = False
     for sub in ("tables", "figures"):
         (report.out_dir / sub).mkdir(parents=True, exist_ok=True)
     ctx = Context(params=params, quick=bool(quick), out_dir=report.out_dir)
+    ctx.facts["progress"] = progress
     mode = "quick" if quick else "full"
     say = progress or (lambda msg: None)
     say(f"ridelab reproduce ({mode}, budget {BUDGET_S[mode]:g} s) -> {report.out_dir}")

@@ -94,6 +94,35 @@ def _points(ctx, report) -> list[str]:
                if c["n_match"] == 0 else f"{c['n_match']} candidate(s) match; ")
             + f"the paper's values are {c['paper_over_table4_hip'][0]:.2f}x and "
             f"{c['paper_over_table4_hip'][1]:.2f}x its own unweighted hip RMS.")
+    tuned = f.get("tuned")
+    if tuned and tuned.get("ga_run") and "tuned" in ctx.evaluations:
+        from ..reference import table4
+        ev = ctx.evaluations["tuned"]
+        drv = ("head_acc_m_s2", "hip_acc_m_s2", "waist_acc_m_s2", "chest_acc_m_s2")
+        r = [ev.rms[k] / table4("l2_active")[k].value_si for k in drv]
+        pts.append(
+            f"**A tuned L2 design (eqs 55, 57-58).** The GA over rho with the paper's RMS "
+            f"forces as a budget finds a design (feasible: {tuned.get('feasible')}) whose "
+            f"driver accelerations are {min(r):.2f}x-{max(r):.2f}x the paper's active column, "
+            f"with RMS forces {ev.rms['force_front_n']:.0f} / {ev.rms['force_rear_n']:.0f} N: "
+            f"within the paper's force budget an L2 design reaches driver accelerations "
+            f"like the paper's, but not with the paper's rho (the vehicle indices are in the "
+            f"fourth-column table).")
+    est = f.get("estimation")
+    if est and est.get("J_098") is not None:
+        ratios = list(est["t7_akf_over_kf"].values())
+        from ..reference import reference_data
+        dec = reference_data()["table7_text"]["decrease_percent"].values()
+        paper_lo, paper_hi = 1 - max(dec) / 100, 1 - min(dec) / 100
+        pts.append(
+            f"**Estimation (eqs 82-95).** Eq (95) prints a sum over 22 states (about 22 for "
+            f"equal filters) while Table 5 shows J near 1: ridelab takes the mean. With "
+            f"correctly specified constant noise the linear Kalman filter is optimal, and "
+            f"ridelab finds J(0.98) = {est['J_098']:.3f} (paper 0.88), best b = "
+            f"{est['best_b']:.2f} (paper 0.98), and AKF/KF mean bias of the Table 7 indices "
+            f"{min(ratios):.2f}-{max(ratios):.2f} (the paper's text: {paper_lo:.2f}-{paper_hi:.2f}), "
+            f"over "
+            f"{est['seeds']} seeds of 100 s.")
     worst = None
     for col in ("l2_active", "passive", "lqg"):
         for key in TABLE4_INDICES:

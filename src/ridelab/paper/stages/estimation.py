@@ -25,6 +25,10 @@ from .common import display, write_csv
 ESTIMATION_SEED = 2021
 
 
+#: Seeds of the estimation runs (each a 100 s record at 0.01 s, as the paper).
+SEEDS = {"quick": 2, "full": 5}
+
+
 def _provider():
     if importlib.util.find_spec("ridelab.estimation") is None:
         return None
@@ -32,7 +36,44 @@ def _provider():
         mod = importlib.import_module("ridelab.estimation")
     except ImportError:
         return None
-    return getattr(mod, "tables_for_report", None)
+    if hasattr(mod, "tables_for_report"):
+        return mod.tables_for_report
+    try:
+        tables = importlib.import_module("ridelab.estimation.tables")
+    except ImportError:
+        return None
+    if all(hasattr(tables, f) for f in ("forgetting_search", "table6", "table7")):
+        return _from_tables(tables)
+    return None
+
+
+def _from_tables(tables):
+    """Adapter: ridelab.estimation.tables (forgetting_search, table6, table7) -> the mapping
+    of the module docstring; the closed loop is the L2 design at the paper's rho."""
+    def provider(params, quick, rng):
+        from ...controllers.l2 import PAPER_RHO, L2GainDesign
+        from ...models import driver_seat_half_car
+        plant = driver_seat_half_car(params, rear_delay="pade")
+        ctrl = L2GainDesign(weights=PAPER_RHO, weighting="quadratic").design(plant)
+        seeds = list(range(rng, rng + SEEDS["quick" if quick else "full"]))
+        fs = tables.forgetting_search(plant, ctrl, seeds=seeds, duration_s=100.0)
+        t6 = tables.table6(plant, ctrl, seeds=seeds, duration_s=100.0)
+        t7 = tables.table7(plant, ctrl, seeds=seeds, duration_s=100.0)
+
+        def cells(rows):
+            return {sig: {w: {stat: v[stat]["mean"] for stat in ("mean", "max")}
+                          for w, v in row.items()} for sig, row in rows.items()}
+        notes = (f"ridelab.estimation.tables on the closed loop of the L2 design at the paper's "
+                 f"rho, scenario '{t6['scenario']}', sensor noise '{t6['sensor_noise']}', "
+                 f"{len(seeds)} seeds x 100 s at 0.01 s; values are means over the seeds. "
+                 f"J: {fs['J_definition']} (eq 95 prints a sum, ~22 for equal filters; "
+                 f"Table 5 shows ~1). Bias: mean and max of |estimate - truth| over the record.")
+        return {"table5": {"b": [r["b"] for r in fs["rows"]],
+                           "J": [r["J"]["mean"] for r in fs["rows"]],
+                           "J_sd": [r["J"]["std"] for r in fs["rows"]]},
+                "table6": cells(t6["rows"]), "table7": cells(t7["rows"]),
+                "seeds": len(seeds), "notes": notes}
+    return provider
 
 
 def stage_estimation(ctx, report) -> None:
@@ -99,9 +140,15 @@ def stage_estimation(ctx, report) -> None:
                                               "J_sd": got.get("J_sd"),
                                               "paper_J": [dict(zip(t5["b"], t5["J"])).get(b)
                                                           for b in J_by_b]},
-                               "biases": biases}
+                               "biases": biases,
+                               "J_098": J_by_b.get(0.98), "best_b": min(J_by_b, key=J_by_b.get)
+                               if J_by_b else None,
+                               "t7_akf_over_kf": {k: data["table7"][k]["akf"]["mean"]
+                                                  / data["table7"][k]["kf"]["mean"]
+                                                  for k in data["table7"]},
+                               "seeds": data.get("seeds")}
     if data.get("notes"):
-        s.text(str(data["notes"]))
+        s.blocks.insert(0, ("text", str(data["notes"])))
 
 
 def unit_of_key(signal: str) -> str:

@@ -1,8 +1,10 @@
 """Hook to the tuning issue's genetic algorithm (``ridelab.tuning``) for Table 4's fourth column.
 
 ``--quick`` never runs the GA: the fourth column is the L2 design at the paper's rho.
-The full run calls ``ridelab.tuning`` when it offers a GA run; the protocol this hook uses
-(:func:`tuned_design`) is written down here so the two sides stay in step.
+The full run calls the tuning issue's GA (``ridelab.tuning.ga.run_ga``) on the paper's
+problem (eqs 57-58) with the wide bounds and the paper's RMS forces as a budget, serially
+(the result does not depend on the executor), 48 x 50 generations (~2,400 evaluations,
+about 40 s on this machine).
 """
 
 from __future__ import annotations
@@ -14,8 +16,8 @@ from ...controllers.l2 import PAPER_RHO, L2GainDesign
 
 #: Seed and size of the GA run of the full report (budget: the whole report <= 3 min).
 GA_SEED = 2021
-GA_GENERATIONS = 20
-GA_POPULATION = 40
+GA_GENERATIONS = 50
+GA_POPULATION = 48
 
 
 def _tuning_module():
@@ -39,18 +41,27 @@ def tuned_design(ctx):
                       "--quick; the full run tunes rho with the GA)",
                 {"rho": list(PAPER_RHO), "history": None, "ga_run": False})
     tuning = _tuning_module()
-    if tuning is None:
+    if tuning is None or not hasattr(tuning, "TuningProblem"):
         return None
-    runner = getattr(tuning, "run_for_report", None)
-    if runner is None:
-        return None
-    result = runner(ctx.params, seed=GA_SEED, generations=GA_GENERATIONS,
-                    population=GA_POPULATION)
-    rho = list(getattr(result, "rho", getattr(result, "best_rho", [])))
-    ctrl = getattr(result, "controller", None)
-    if ctrl is None:
-        ctrl = L2GainDesign(weights=rho, weighting="quadratic").design(ctx.plant)
-    history = getattr(result, "history", None)
-    return (ctrl, f"GA-tuned rho = {[float(f'{r:.4g}') for r in rho]} (seed {GA_SEED}, "
-                  f"{GA_GENERATIONS} generations x {GA_POPULATION})",
-            {"rho": rho, "history": history, "ga_run": True})
+    from ...tuning.ga import GAConfig, run_ga
+    budget = tuple(getattr(tuning, "PAPER_FORCE_BUDGET_N", (265.79, 390.68)))
+    problem = tuning.TuningProblem(params=ctx.params, bounds="wide", force_budget_n=budget)
+    cfg = GAConfig(population=GA_POPULATION, generations=GA_GENERATIONS, seed=GA_SEED)
+    say = ctx.facts.get("progress")
+    result = run_ga(problem, cfg, progress=say if callable(say) else False)
+    best = result["best"]
+    rho = [float(r) for r in best["rho"]]
+    ctrl = L2GainDesign(weights=rho, weighting="quadratic").design(ctx.plant)
+    hist = result["history"]
+    history = {"generation": [h["generation"] for h in hist],
+               "best": [h["best_penalised"] for h in hist],
+               "mean": [(h["fitness_spread"] or {}).get("mean", float("nan")) for h in hist]}
+    label = (f"GA-tuned rho (eqs 57-58, `ridelab.tuning.ga.run_ga`, wide bounds, paper's force "
+             f"budget {budget[0]:g} / {budget[1]:g} N as an extra constraint; seed {GA_SEED}, "
+             f"population {GA_POPULATION}, {result['generations_completed']} generations, "
+             f"{result['n_evaluations']} evaluations, {result['timing']['total_s']:.1f} s): "
+             f"rho = {[float(f'{r:.4g}') for r in rho]}, fitness {best['fitness']:.4g}, "
+             f"feasible (eq 58 and budget): {best['feasible']}; failed designs "
+             f"{result['failure_counts']}")
+    return ctrl, label, {"rho": rho, "history": history, "ga_run": True,
+                         "feasible": bool(best["feasible"]), "fitness": best["fitness"]}
