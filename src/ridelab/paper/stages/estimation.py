@@ -26,7 +26,7 @@ ESTIMATION_SEED = 2021
 
 
 #: Seeds of the estimation runs (each a 100 s record at 0.01 s, as the paper).
-SEEDS = {"quick": 2, "full": 5}
+SEEDS = {"quick": 1, "full": 5}
 
 
 def _provider():
