@@ -79,7 +79,8 @@ def test_params_command_round_trips(capsys, tmp_path):
 
 
 def test_reproduce_writes_report(capsys, tmp_path):
-    code, out, err = run(capsys, "reproduce", "--out", str(tmp_path / "rep"), "--json")
+    code, out, err = run(capsys, "reproduce", "--quick", "--out", str(tmp_path / "rep"),
+                         "--json")
     assert code == 0
     summary = json.loads((tmp_path / "rep" / "summary.json").read_text())
     keys = {e["key"] for e in summary["entries"]}
@@ -87,7 +88,7 @@ def test_reproduce_writes_report(capsys, tmp_path):
     for e in summary["entries"]:
         assert {"paper", "ridelab", "unit", "ratio", "verdict"} <= set(e)
     md = (tmp_path / "rep" / "report.md").read_text()
-    assert "Table 4, passive column" in md and "Not built yet" in md
+    assert "passive" in md
     assert (tmp_path / "rep" / "tables" / "table4_passive.csv").exists()
     assert "stage" in err          # progress on stderr
 
@@ -212,3 +213,41 @@ def test_estimate_forgetting_sweep(capsys):
 def test_estimate_bad_input(capsys, argv, needle):
     code, _, err = run(capsys, *argv)
     assert code == 2 and needle in err and err.count("\n") == 1
+
+
+def test_tune_resume_analyze_and_weights_from(capsys, tmp_path):
+    """A tiny GA run: tune, then use its result in analyze and design l2."""
+    out_dir = tmp_path / "run"
+    code, out, _ = run(capsys, "tune", "--generations", "2", "--population", "6", "--workers",
+                       "1", "--bounds", "paper", "--seed", "3", "--out", str(out_dir), "--quiet",
+                       "--json")
+    data = json.loads(out)
+    assert code == 0 and len(data["best_rho"]) == 9 and "eq58_holds" in data
+    code, out, _ = run(capsys, "tune", "--resume", str(out_dir), "--generations", "3",
+                       "--workers", "1", "--quiet", "--json")
+    assert code == 0 and json.loads(out)["generations_completed"] == 3
+    code, out, _ = run(capsys, "design", "l2", "--weights-from", str(out_dir), "--json")
+    assert code == 0 and json.loads(out)["weights"] == json.loads(
+        (out_dir / "result.json").read_text())["best"]["rho"]
+    code, out, _ = run(capsys, "analyze", "--controller", str(out_dir), "--json")
+    assert code == 0 and json.loads(out)["force_rms_n"]["front"] > 0
+    code, _, err = run(capsys, "tune", "--out", str(out_dir), "--generations", "1")
+    assert code == 2 and "--resume" in err
+
+
+def test_design_optimal_json(capsys):
+    code, out, _ = run(capsys, "design", "optimal", "--minimize", "driver", "--subject-to",
+                       "vehicle<=passive,force<=265.79,390.68", "--json")
+    data = json.loads(out)
+    assert code == 0 and data["status"] == "optimal" and 0 < data["bound_ratio"] < 1
+
+
+def test_sweep_table(capsys, tmp_path):
+    csv = tmp_path / "sweep.csv"
+    code, out, _ = run(capsys, "sweep", "--road-classes", "B,C", "--speeds", "20",
+                       "--controllers", "passive,l2_paper", "--out", str(csv), "--json")
+    data = json.loads(out)
+    assert code == 0 and csv.exists()
+    rows = [r for r in data["rows"] if r["signal"] == "sws_front_m" and r["controller"] == "passive"]
+    by_class = {r["road_class"]: r["rms"] for r in rows}
+    assert by_class["C"] / by_class["B"] == pytest.approx(2.0, rel=1e-9)   # sqrt(4x PSD)

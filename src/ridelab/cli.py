@@ -71,7 +71,13 @@ def _load_params(args):
 
 
 CONTROLLER_HELP = ("passive | l2 (the paper's rho, quadratic reading) | lqg (the driverless "
-                   "baseline) | FILE (a controller saved with 'ridelab design ... --save')")
+                   "baseline) | FILE (a controller saved with 'ridelab design ... --save') | "
+                   "DIR (a 'ridelab tune' run: the L2 design with its best rho)")
+
+
+def _tuned_weights(directory: str) -> list[float]:
+    from .tuning.checkpoint import load_result
+    return [float(r) for r in load_result(directory)["best"]["rho"]]
 
 
 def _controller(name: str, params):
@@ -88,6 +94,9 @@ def _controller(name: str, params):
         return LQGDesign().design(params)
     if Path(name).is_file():
         return load_controller(name)
+    if Path(name).is_dir():
+        return L2GainDesign(weights=_tuned_weights(name)).design(
+            driver_seat_half_car(params, rear_delay="pade"))
     raise ParameterError("ridelab", "--controller", CONTROLLER_HELP, name)
 
 
@@ -152,7 +161,12 @@ def cmd_design(args) -> int:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         if args.kind == "l2":
-            weights = _parse_weights(args.weights) if args.weights else list(PAPER_RHO)
+            if args.weights and args.weights_from:
+                raise ParameterError("ridelab design l2", "--weights-from", "not combined "
+                                     "with --weights", args.weights_from)
+            weights = (_parse_weights(args.weights) if args.weights
+                       else _tuned_weights(args.weights_from) if args.weights_from
+                       else list(PAPER_RHO))
             designer = L2GainDesign(weights=weights, weighting=args.weighting,
                                     method=args.method, margin=args.margin)
             plant = driver_seat_half_car(params, rear_delay="pade")
@@ -166,6 +180,7 @@ def cmd_design(args) -> int:
     out = {"controller": ctrl.name, "type": data["type"], "info": info,
            "warnings": [str(w.message) for w in caught]}
     if args.kind == "l2":
+        out["weights"] = list(designer.weights)
         out.update(gamma_min=info["gamma_min"], gamma=info["gamma"],
                    solve_time_s=info["solve_time_s"], verification=info["verification"],
                    gain={"K": data["K"], "state_names": data["state_names"],
@@ -291,6 +306,55 @@ def cmd_estimate(args) -> int:
     return 0
 
 
+def cmd_design_optimal(args) -> int:
+    from .tuning import commands
+    params = _load_params(args)
+    _say("solving for the best linear full-state feedback (Lagrange multipliers on a weighted "
+         "LQR" + (", verified by a covariance SDP" if args.verify else "") + ") ...")
+    out = commands.design_optimal(minimize=args.minimize, subject_to=args.subject_to,
+                                  params=params, verify=args.verify)
+    _emit(out, args.json)
+    return 0
+
+
+def cmd_tune(args) -> int:
+    from .tuning import commands
+    if args.workers is not None and args.scheduler is not None:
+        raise ParameterError("ridelab tune", "--workers", "not combined with --scheduler",
+                             args.workers)
+    if not args.resume and not args.out:
+        raise ParameterError("ridelab tune", "--out", "a run directory (or --resume DIR)", None)
+    params = _load_params(args) if not args.resume else None
+    out = commands.tune(args.out, generations=args.generations, population=args.population,
+                        seed=args.seed, workers=args.workers, scheduler=args.scheduler,
+                        bounds=args.bounds, force_budget_n=args.force_budget,
+                        resume_dir=args.resume, params=params, progress=not args.quiet)
+    _emit(out, args.json)
+    return 0
+
+
+def cmd_sweep(args) -> int:
+    from .tuning import commands
+    params = _load_params(args)
+    split = lambda text: [t for t in text.split(",") if t]
+    try:
+        speeds = [float(v) for v in split(args.speeds)]
+    except ValueError:
+        raise ParameterError("ridelab sweep", "--speeds", "comma-separated speeds [m/s]",
+                             args.speeds) from None
+    out = commands.sweep(split(args.road_classes), speeds, split(args.controllers),
+                         tuned_dir=args.tuned, workers=args.workers, scheduler=args.scheduler,
+                         params=params, csv_path=args.out)
+    if args.out:
+        _say(f"wrote {args.out}")
+    if args.json:
+        _emit(out, True)
+    else:
+        import pandas as pd
+        print(pd.DataFrame(out["rows"]).to_string(index=False))
+    return 0
+
+
 def cmd_reproduce(args) -> int:
     from .paper.report import reproduce
     params = _load_params(args)
@@ -330,6 +394,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_params_options(d2)
     d2.add_argument("--weights", metavar="R1,...,R9", help="rho_1..rho_9 of eq (55) (default: "
                     "the paper's 1,1037,255,1723,7316,40312,2345,8914,44872)")
+    d2.add_argument("--weights-from", metavar="DIR", help="the best rho of a 'ridelab tune' run")
     d2.add_argument("--weighting", choices=["quadratic", "literal"], default="quadratic",
                     help="Y = diag(sqrt(rho)) y (quadratic, reproduces gamma 13.686 within 3 %%) "
                          "or diag(rho) y (literal)")
@@ -347,6 +412,51 @@ def build_parser() -> argparse.ArgumentParser:
     dq.add_argument("--save", metavar="FILE", help="store the controller (JSON)")
     dq.add_argument("--json", action="store_true")
     dq.set_defaults(func=cmd_design)
+
+    do = dsub.add_parser("optimal", help="the best any linear full-state feedback can do "
+                         "(minimise the worst RMS ratio subject to RMS constraints)")
+    _add_params_options(do)
+    do.add_argument("--minimize", default="driver", help="group or signals (driver, vehicle, "
+                    "eq55, table4, or names joined by +) whose worst ratio to passive is "
+                    "minimised (default driver)")
+    do.add_argument("--subject-to", default="vehicle<=passive", help="constraints, e.g. "
+                    "vehicle<=passive,force<=265.79,390.68")
+    do.add_argument("--verify", action="store_true", help="also solve the covariance SDP "
+                    "(CVXPY + Clarabel, ~5 s) and compare")
+    do.add_argument("--json", action="store_true")
+    do.set_defaults(func=cmd_design_optimal)
+
+    t = sub.add_parser("tune", help="genetic algorithm over the L2 weights rho (eqs 57-58)")
+    _add_params_options(t)
+    t.add_argument("--generations", type=int, help="generations (default 50)")
+    t.add_argument("--population", type=int, default=48, help="population size (default 48)")
+    t.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    t.add_argument("--workers", type=int, help="local processes (default: all cores; 1 = serial)")
+    t.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler tcp://HOST:PORT, or "
+                   "'local' for an in-process local cluster (needs ridelab[dask])")
+    t.add_argument("--bounds", default="wide", help="search bounds: paper (the printed ranges, "
+                   "which exclude the paper's own rho), wide (default, log-scaled) or FILE")
+    t.add_argument("--force-budget", metavar="F,R", help="RMS force budget per axle [N], e.g. "
+                   "265.79,390.68")
+    t.add_argument("--out", metavar="DIR", help="run directory (checkpoint after every "
+                   "generation, result.json at the end)")
+    t.add_argument("--resume", metavar="DIR", help="continue an interrupted run")
+    t.add_argument("--quiet", action="store_true")
+    t.add_argument("--json", action="store_true")
+    t.set_defaults(func=cmd_tune)
+
+    w = sub.add_parser("sweep", help="scenarios: road class x speed x controller, one table")
+    _add_params_options(w)
+    w.add_argument("--road-classes", default="A,B,C", help="e.g. A,B,C (default)")
+    w.add_argument("--speeds", default="10,20,30", help="[m/s], e.g. 10,20,30 (default)")
+    w.add_argument("--controllers", default="passive,lqg,l2_paper",
+                   help="passive, lqg, l2_paper, l2_tuned (default passive,lqg,l2_paper)")
+    w.add_argument("--tuned", metavar="DIR", help="a 'ridelab tune' run: adds l2_tuned")
+    w.add_argument("--workers", type=int, default=1, help="local processes (default 1)")
+    w.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address or 'local'")
+    w.add_argument("--out", metavar="FILE.csv", help="write the tidy table")
+    w.add_argument("--json", action="store_true")
+    w.set_defaults(func=cmd_sweep)
 
     s = sub.add_parser("structure", help="controllability, observability and hidden modes")
     _add_params_options(s)
