@@ -148,3 +148,18 @@ def test_bad_step(plant, bad):
 def test_unknown_noise_input(plant):
     with pytest.raises(ParameterError, match="noise_inputs"):
         discretize(plant, DT, noise_inputs=["wind"])
+
+
+def test_van_loan_is_accurate_for_stiff_modes():
+    """A fast pole (|lambda| dt = 1e3, an actuator lag) beside a slow one: the covariance of
+    the step equals the exact value P - Phi P Phi^T (A Hurwitz), where the plain block
+    exponential would overflow (e^{+|lambda| dt})."""
+    import scipy.linalg as sla
+    A = np.array([[-1e5, 0.0], [1.0, -1.0]])
+    G = np.array([[1e5], [0.0]])
+    P = sla.solve_continuous_lyapunov(A, -G @ G.T)
+    Phi = sla.expm(A * DT)
+    exact = P - Phi @ P @ Phi.T
+    Q = van_loan_covariance(A, G, DT)
+    assert np.all(np.isfinite(Q))
+    np.testing.assert_allclose(Q, exact, rtol=1e-8, atol=1e-12 * np.abs(exact).max())

@@ -50,21 +50,39 @@ def zoh_matrices(A: np.ndarray, B: np.ndarray, dt_s: float) -> tuple[np.ndarray,
     return F[:n, :n].copy(), F[:n, n:].copy()
 
 
+#: Van Loan's block exponential is evaluated on a sub-step h with ||A||_1 h <= this, then
+#: doubled up to dt (see :func:`van_loan_covariance`).
+VAN_LOAN_NORM_STEP = 0.5
+
+
 def van_loan_covariance(A: np.ndarray, G: np.ndarray, dt_s: float) -> np.ndarray:
     """Qd = int_0^dt e^{A s} G G^T e^{A^T s} ds (unit-intensity white noise through G).
 
-    Van Loan's block exponential; the result is symmetrised.
+    Van Loan's block exponential of [[-A, G G^T], [0, A^T]] contains e^{-A dt}, which
+    overflows or loses every digit for stiff stable modes (|lambda| dt >> 1: e.g. a fast
+    actuator pole). So it is evaluated on a sub-step h = dt / 2^k with ||A||_1 h <= 0.5, where
+    it is accurate, and doubled k times with the exact semigroup identities
+    Q(2h) = Q(h) + Phi(h) Q(h) Phi(h)^T, Phi(2h) = Phi(h)^2 (sums of positive semidefinite
+    terms: no cancellation). The result is symmetrised.
     """
     A = np.asarray(A, float)
     n = A.shape[0]
     G = np.asarray(G, float).reshape(n, -1)
+    norm = np.abs(A).sum(axis=0).max() if n else 0.0
+    k = 0 if norm * dt_s <= VAN_LOAN_NORM_STEP else int(
+        np.ceil(np.log2(norm * dt_s / VAN_LOAN_NORM_STEP)))
+    h = dt_s / 2.0 ** k
     M = np.zeros((2 * n, 2 * n))
     M[:n, :n] = -A
     M[:n, n:] = G @ G.T
     M[n:, n:] = A.T
-    F = sla.expm(M * dt_s)
+    F = sla.expm(M * h)
     Phi = F[n:, n:].T
     Q = Phi @ F[:n, n:]
+    Q = 0.5 * (Q + Q.T)
+    for _ in range(k):
+        Q = Q + Phi @ Q @ Phi.T
+        Phi = Phi @ Phi
     return 0.5 * (Q + Q.T)
 
 
