@@ -4,7 +4,8 @@ filterpy's KalmanFilter (one seed at a time, predict + update per step) on the s
 Model: the paper's closed loop (L2 full-state feedback, 22 states, 6 measurements of eq 74,
 paper_inferred sensor grade). The ridelab KF keeps one covariance for all seeds (it does not
 depend on the data) and freezes the gain once converged; the AKF has one covariance per seed
-(batched numpy). filterpy is timed on ``filterpy_steps`` steps of one seed and its cost per
+(batched numpy; ``akf`` is the default fast engine, ``akf_reference`` the reference engine,
+and the largest relative difference of their estimates is reported). filterpy is timed on ``filterpy_steps`` steps of one seed and its cost per
 filter step is compared with ridelab's cost per (seed x step).
 
 Targets: >= 10x filterpy per filter step (each filter), AKF 10,000 x 100 within 5 s.
@@ -36,13 +37,22 @@ def main(quick: bool = False) -> dict:
     Z = X @ model.H.T + rng.standard_normal((n_seeds, n_steps, 6)) * np.sqrt(np.diag(model.R))
     del X
     out = {"n_steps": n_steps, "n_seeds": n_seeds}
-    for name, f in (("kf", KalmanFilter()), ("akf", SageHusaFilter())):
+    xs = {}
+    for name, f in (("kf", KalmanFilter()), ("akf", SageHusaFilter()),
+                    ("akf_reference", SageHusaFilter(path="reference"))):
         t0 = time.perf_counter()
         res = f.run(model, Z)
         dt = time.perf_counter() - t0
         assert np.all(np.isfinite(res.x_post))
         out[name] = {"seconds": dt, "us_per_filter_step": dt / (n_steps * n_seeds) * 1e6}
+        if name.startswith("akf"):
+            xs[name] = res.x_post
         del res
+    # fast AKF path against the reference engine: max over states of max|diff| / max|x_ref|
+    scale = np.abs(xs["akf_reference"]).max(axis=(0, 1))
+    out["akf"]["max_rel_diff_vs_reference"] = float(
+        (np.abs(xs["akf"] - xs["akf_reference"]).max(axis=(0, 1)) / scale).max())
+    del xs
     from filterpy.kalman import KalmanFilter as FPKalman
     kf = FPKalman(dim_x=model.n_states, dim_z=model.n_measurements)
     kf.F, kf.H, kf.Q, kf.R = model.Phi.copy(), model.H.copy(), model.Qd.copy(), model.R.copy()
@@ -55,7 +65,7 @@ def main(quick: bool = False) -> dict:
         kf.update(z[k].reshape(-1, 1))
     dt = time.perf_counter() - t0
     out["filterpy"] = {"seconds": dt, "steps": fp_steps, "us_per_filter_step": dt / fp_steps * 1e6}
-    for name in ("kf", "akf"):
+    for name in ("kf", "akf", "akf_reference"):
         out[name]["speedup_vs_filterpy"] = (out["filterpy"]["us_per_filter_step"]
                                             / out[name]["us_per_filter_step"])
     out["targets"] = {"speedup": TARGET_SPEEDUP, "akf_seconds": TARGET_AKF_S,
@@ -63,14 +73,16 @@ def main(quick: bool = False) -> dict:
                       "akf_speedup_met": out["akf"]["speedup_vs_filterpy"] >= TARGET_SPEEDUP,
                       "akf_time_met": (not quick) and out["akf"]["seconds"] <= TARGET_AKF_S}
     print(f"estimation benchmark: {n_steps} steps x {n_seeds} seeds (22 states, 6 measurements)")
-    print(f"{'filter':<10}{'total [s]':>12}{'us/filter step':>16}{'vs filterpy':>13}")
-    for name in ("kf", "akf"):
+    print(f"{'filter':<14}{'total [s]':>12}{'us/filter step':>16}{'vs filterpy':>13}")
+    for name in ("kf", "akf", "akf_reference"):
         r = out[name]
-        print(f"{name:<10}{r['seconds']:>12.3f}{r['us_per_filter_step']:>16.3f}"
+        print(f"{name:<14}{r['seconds']:>12.3f}{r['us_per_filter_step']:>16.3f}"
               f"{r['speedup_vs_filterpy']:>12.1f}x")
     r = out["filterpy"]
-    print(f"{'filterpy':<10}{r['seconds']:>12.3f}{r['us_per_filter_step']:>16.3f}"
+    print(f"{'filterpy':<14}{r['seconds']:>12.3f}{r['us_per_filter_step']:>16.3f}"
           f"   ({r['steps']} steps, 1 seed)")
+    print(f"AKF fast path vs reference engine: max relative difference of the estimates "
+          f"{out['akf']['max_rel_diff_vs_reference']:.2e}")
     print(f"targets: >= {TARGET_SPEEDUP:g}x filterpy; AKF <= {TARGET_AKF_S:g} s: {out['targets']}")
     return out
 

@@ -125,3 +125,36 @@ def test_bad_forgetting_and_structure():
         SageHusaFilter(floor_ratio=0.0)
     with pytest.raises(ParameterError, match="estimate_mean"):
         SageHusaFilter(estimate_mean="yes")
+
+
+@pytest.mark.parametrize("kw", [{}, {"structure": "full"}, {"estimate_mean": True},
+                                {"gate_sigma": 3.0}])
+def test_fast_engine_equals_reference_engine(loop, kw):
+    """The default (fast) engine evaluates eq (94) as P - U L^T - L (U^T - S L^T), U = P H^T,
+    which is the expanded Joseph form of the reference engine rewritten; both must give the
+    same estimates, R and counts to rounding. 1e-9 relative: measured ~1e-12 over 10,000
+    steps x 100 seeds (benchmark); rounding, not a modelling difference. Includes NaN samples
+    and (with the 3-sigma gate) rejections, which take the masked branch."""
+    from ridelab.estimation.adaptive import FastSageHusaEngine, SageHusaEngine
+    plant, ctrl = loop
+    model = closed_loop_model(plant, ctrl, 0.01, "paper_inferred")
+    run = run_scenario(plant, ctrl, "dropout", seeds=[0, 1, 2], duration_s=10.0,
+                       sensor_noise="paper_inferred", filters={"kf": KalmanFilter()})
+    Z = run.Z
+    assert np.isnan(Z).any()
+    fast_f, ref_f = SageHusaFilter(**kw), SageHusaFilter(path="reference", **kw)
+    assert type(fast_f.start(model, 1)) is FastSageHusaEngine
+    assert type(ref_f.start(model, 1)) is SageHusaEngine
+    fast, ref = fast_f.run(model, Z, keep_R=True), ref_f.run(model, Z, keep_R=True)
+    scale = np.abs(ref.x_post).max(axis=(0, 1))
+    assert (np.abs(fast.x_post - ref.x_post).max(axis=(0, 1)) / scale).max() < 1e-9
+    np.testing.assert_allclose(fast.R_trace, ref.R_trace, rtol=1e-9)
+    for name in ("rejections", "missing", "guard_count"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(ref, name))
+    if "gate_sigma" in kw:
+        assert ref.rejections.sum() > 0
+
+
+def test_bad_path():
+    with pytest.raises(ParameterError, match="path"):
+        SageHusaFilter(path="modal")

@@ -46,6 +46,7 @@ from .kalman import FilterEngine, KalmanFilter, _as_float
 from .model import EstimationModel
 
 STRUCTURES = ("diagonal", "full")
+PATHS = ("fast", "reference")
 
 
 class SageHusaEngine(FilterEngine):
@@ -111,6 +112,90 @@ class SageHusaEngine(FilterEngine):
                 "final_r": self.r.copy()}
 
 
+class FastSageHusaEngine(SageHusaEngine):
+    """The Sage-Husa recursion of the module docstring with fewer passes over the (n_seeds,
+    n, n) covariance stack (same results to rounding; the tests compare it with the reference
+    engine step by step).
+
+    Per step: eq (83) as two stacked matmuls into preallocated buffers; P H^T by one gemm of
+    the reshaped stack; S^-1 batched (6 x 6); eq (93) xhat += (P H^T) (S^-1 e); eq (94) as
+    P[k|k] = P[k|k-1] - (P H^T) S^-1 (P H^T)^T, which is the expanded Joseph form
+    P - L (HP) - (HP)^T L^T + L S L^T with the exact gain L = P H^T S^-1 (the last two terms
+    cancel: L S L^T = L (HP)); one matmul and one subtraction instead of four matmuls,
+    three subtractions and a symmetrisation. Missing or rejected channels: their gain column
+    is zero, as in the reference.
+    """
+
+    def __init__(self, *args, **kw):
+        super().__init__(*args, **kw)
+        s, n, _ = self.P.shape
+        p = self.R.shape[1]
+        self._buf = np.empty_like(self.P)
+        self._left = np.empty((s, n, 2 * p))
+        self._right = np.empty((s, 2 * p, n))
+
+    def step(self, z: np.ndarray, u_prev: np.ndarray | None = None) -> np.ndarray:
+        m = self.model
+        s, p = self.n_seeds, m.n_measurements
+        z = np.asarray(z, float).reshape(s, p)
+        P = self.P
+        n = P.shape[-1]
+        if not self.first:
+            self.x = self.x @ self.PhiT                                         # eq (89)
+            if u_prev is not None and self.GuT.shape[0]:
+                self.x += u_prev @ self.GuT
+            np.matmul(self.Phi, P, out=self._buf)                               # eq (83)
+            np.matmul(self._buf, self.PhiT, out=P)
+            P += self.Q
+        self.first = False
+        zp = self.x @ self.HT
+        if u_prev is not None and self.DuT.shape[0]:
+            zp = zp + u_prev @ self.DuT
+        mask = np.isfinite(z)
+        self.missing += ~mask
+        e = np.where(mask, z - zp, 0.0)
+        e_raw = e
+        if self.estimate_mean:
+            e = np.where(mask, e - self.r, 0.0)                                 # eq (92)
+        PHt = (P.reshape(s * n, n) @ self.HT).reshape(s, n, p)                  # P H^T
+        HPH = np.matmul(self.H, PHt)                                            # H P H^T
+        if self.gate is not None:
+            Sd = np.diagonal(HPH, axis1=1, axis2=2) + np.diagonal(self.R, axis1=1, axis2=2)
+            rej = mask & (e * e > self.gate ** 2 * Sd)
+            if rej.any():
+                self.rejections += rej
+                mask = mask & ~rej
+                e = np.where(mask, e, 0.0)
+        self._adapt(e, HPH, mask, e_raw)                                        # eqs (87)-(88)
+        self.last_innovation = e
+        if mask.all():
+            Sm = HPH + self.R
+        else:
+            mm = mask[:, :, None] & mask[:, None, :]
+            Sm = np.where(mm, HPH + self.R, 0.0) + (~mask)[:, :, None] * self._eye_p
+            PHt = PHt * mask[:, None, :]
+        LT = np.matmul(np.linalg.inv(Sm), PHt.transpose(0, 2, 1))               # L^T, eq (91)
+        self.x += np.matmul(e[:, None, :], LT)[:, 0]                            # eq (93)
+        # eq (94), expanded Joseph form P - L(HP) - (HP)^T L^T + L S L^T rewritten for any L
+        # as P - U L^T - L (U^T - S L^T) with U = P H^T: one gemm of rank 2p
+        left, right = self._left, self._right                                  # (s,n,2p), (s,2p,n)
+        left[:, :, :p] = PHt
+        left[:, :, p:] = LT.transpose(0, 2, 1)
+        right[:, :p] = LT
+        np.matmul(Sm, LT, out=right[:, p:])
+        np.subtract(PHt.transpose(0, 2, 1), right[:, p:], out=right[:, p:])   # Delta
+        np.subtract(P, np.matmul(left, right, out=self._buf), out=self._buf)
+        np.add(self._buf, self._buf.transpose(0, 2, 1), out=P)                 # symmetrise
+        P *= 0.5
+        self.k += 1
+        return self.x
+
+    def info(self) -> dict[str, Any]:
+        out = super().info()
+        out["path"] = "fast"
+        return out
+
+
 @dataclass(frozen=True)
 class SageHusaFilter(KalmanFilter):
     """Sage-Husa adaptive Kalman filter (eqs 87-94); see the module docstring.
@@ -127,6 +212,7 @@ class SageHusaFilter(KalmanFilter):
     structure: str = "diagonal"
     floor_ratio: float = 0.01
     name: str = "akf"
+    path: str = "fast"
 
     def __post_init__(self):
         super().__post_init__()
@@ -140,6 +226,8 @@ class SageHusaFilter(KalmanFilter):
             raise ParameterError("SageHusaFilter", "structure", f"one of {STRUCTURES}",
                                  self.structure)
         _as_float("SageHusaFilter", "floor_ratio", self.floor_ratio)
+        if self.path not in PATHS:
+            raise ParameterError("SageHusaFilter", "path", f"one of {PATHS}", self.path)
 
     def start(self, model: EstimationModel, n_seeds: int,
               forgetting_per_seed: np.ndarray | None = None) -> SageHusaEngine:
@@ -151,11 +239,13 @@ class SageHusaFilter(KalmanFilter):
             if not np.all((b > 0) & (b < 1)):
                 raise ParameterError("SageHusaFilter.start", "forgetting_per_seed",
                                      "numbers b with 0 < b < 1", b)
-        return SageHusaEngine(model, n_seeds, self._R0(model), self.x0, self.P0,
-                              self.gate_sigma, self.joseph, None, False,
-                              forgetting=b,
-                              estimate_mean=self.estimate_mean, structure=self.structure,
-                              floor_ratio=float(self.floor_ratio))
+        args = (model, n_seeds, self._R0(model), self.x0, self.P0, self.gate_sigma,
+                self.joseph, None, False)
+        kw = dict(forgetting=b, estimate_mean=self.estimate_mean, structure=self.structure,
+                  floor_ratio=float(self.floor_ratio))
+        if self.path == "fast" and self.joseph == "expanded":
+            return FastSageHusaEngine(*args, **kw)
+        return SageHusaEngine(*args, **kw)
 
 
-__all__ = ["SageHusaFilter", "SageHusaEngine", "STRUCTURES"]
+__all__ = ["SageHusaFilter", "SageHusaEngine", "FastSageHusaEngine", "STRUCTURES", "PATHS"]
