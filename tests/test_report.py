@@ -199,7 +199,8 @@ def test_report_sections_and_markdown_tables(quick_report):
 
 
 def _mini_stages(monkeypatch, boom):
-    stages = [stages_mod.STAGES[0], ("boom", boom), stages_mod.STAGES[6]]
+    structure = next(st for st in stages_mod.STAGES if st[0] == "structure")
+    stages = [stages_mod.STAGES[0], ("boom", boom), structure]
     monkeypatch.setattr(stages_mod, "STAGES", stages)
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from typing import Callable
 
+from .bound import stage_bound
 from .comfort import stage_comfort
 from .context import Context
 from .control import stage_controllers, stage_energy, stage_table4, stage_tuned
@@ -24,6 +25,7 @@ STAGES: list[tuple[str, Callable]] = [
     ("Table 4: L2, passive, LQG and improvements", stage_table4),
     ("tuned design (GA, tuning issue)", stage_tuned),
     ("actuator forces, powers, currents", stage_energy),
+    ("the limit of linear state feedback (optimal designer)", stage_bound),
     ("ISO 2631 comfort", stage_comfort),
     ("structure", stage_structure),
     ("time simulations (100 s at 0.01 s)", stage_simulations),
