@@ -67,7 +67,8 @@ def stage_bound(ctx, report) -> None:
     ctx.facts["bound"] = {"driver_bound": bound["bound_ratio"],
                           "paper_absolute": att["absolute"]["bound_ratio"],
                           "paper_ratio": att["ratio"]["bound_ratio"],
-                          "paper_attainable": any(r["attainable"] for r in arows)}
+                          "paper_attainable": any(r["attainable"] for r in arows),
+                          "phase1_absolute": arows[0]["least worst constraint ratio (phase 1)"]}
     s.text(
         "Is the paper's active column (Table 4) attainable by any linear full-state feedback on "
         "ridelab's plant? The optimal designer minimises the worst driver ratio to the paper's "

@@ -67,6 +67,17 @@ def _points(ctx, report) -> list[str]:
             f"percentages are reproduced or close with ridelab's designs; the paper's own "
             f"Table 4 reproduces its text's percentages (column 'from paper's Table 4'), so the "
             f"difference lies in the designs, not in arithmetic.")
+    b = f.get("bound")
+    if b:
+        pts.append(
+            f"**The paper's active column is beyond linear state feedback (eqs 55-58, Table "
+            f"4).** Holding every vehicle index at or below the paper's active value with the "
+            f"paper's RMS forces is infeasible for every linear full-state feedback on this "
+            f"plant: the least achievable worst ratio is "
+            + (f"{b['phase1_absolute']:.3f}" if b.get("phase1_absolute") else "above 1")
+            + " (Lagrange-duality certificate, `ridelab design optimal`). With vehicle <= "
+            f"passive and the paper's forces the driver accelerations cannot go below "
+            f"{b['driver_bound']:.3f} x passive; no weighting rho can beat that bound.")
     if "lqg" in ctx.evaluations:
         from ..reference import table4
         ev = ctx.evaluations["lqg"]
