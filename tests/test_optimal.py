@@ -135,3 +135,20 @@ def test_command_design_optimal_is_json_ready():
     json.dumps(d)
     assert d["status"] == "optimal" and d["constraints_met"]
     assert len(d["gain"]) == 2 and len(d["gain"][0]) == 22
+
+
+def test_head_and_hip_spec_returns_a_feasible_gain(plant):
+    """Minimise head and hip subject to the other seven eq-55 indices <= passive and the
+    paper's forces: the dual ascent's first gain breaks body_acc_front by 1.4e-4; the repair
+    re-solve must return a gain that meets every constraint within FEAS_RTOL, with the bound
+    still a lower bound of what it achieves."""
+    from ridelab.tuning.optimal import FEAS_RTOL, OptimalDesign
+    spec = ("pitch_acc_rad_s2<=passive,body_acc_front_m_s2<=passive,sws_front_m<=passive,"
+            "dtd_front_m<=passive,body_acc_rear_m_s2<=passive,sws_rear_m<=passive,"
+            "dtd_rear_m<=passive,force<=265.79,390.68")
+    r = OptimalDesign(minimize="head_acc_m_s2,hip_acc_m_s2", subject_to=spec).solve(plant)
+    d = r.to_dict()
+    assert d["status"] == "optimal" and d["constraints_met"]
+    assert max(d["constraint_ratios"].values()) <= 1 + FEAS_RTOL
+    assert d["achieved_ratio"] >= d["bound_ratio"] * (1 - FEAS_RTOL)
+    assert d["achieved_ratio"] <= d["bound_ratio"] * (1 + 1e-3)

@@ -75,6 +75,8 @@ R_DELTA = 1e-9
 W_FLOOR = 1e-8
 #: Relative tolerance for "constraint met" and "feasible".
 FEAS_RTOL = 1e-4
+#: Re-solves with tightened bounds when the dual ascent's gain breaks a constraint.
+REPAIR_TRIES = 3
 ALLOWED_SIGNALS = S.TABLE4_INDICES + S.CONTROL_INPUTS
 
 
@@ -467,16 +469,39 @@ class OptimalDesign:
                                     f"lower bound by Lagrange duality)")
                 return OptimalResult("infeasible", None, None, obj, cons, None, None,
                                      tuple(plant.state_names), info)
-        sp = scaled_problem(plant, obj, cons)
-        res = solve_minimax(sp)
-        K = sp.gain_from_scaled(res.Ks)
         from ..analysis import stationary_rms
         from ..controllers.base import StateFeedback
-        ctrl = StateFeedback(K, plant.state_names)
-        rms = stationary_rms(ctrl.closed_loop(plant), list(ALLOWED_SIGNALS))
-        info.update(dual_bound_ratio=res.dual_bound, primal_ratio=res.primal_ratio,
-                    gap_relative=(res.primal_ratio - res.dual_bound) / max(res.dual_bound,
-                                                                            1e-300),
+        sp = scaled_problem(plant, obj, cons)
+        res = solve_minimax(sp)
+        bound = res.dual_bound            # a certified lower bound whatever the primal does
+        status = res.status
+        # The dual ascent stops with a primal gain that may break a constraint by a little
+        # more than FEAS_RTOL. Repair: tighten the violated bounds by the violation and solve
+        # again (up to REPAIR_TRIES times); the bound of the original problem still holds.
+        tight = dict(cons)
+        repairs = 0
+        while True:
+            K = sp.gain_from_scaled(res.Ks) if repairs == 0 else sp_t.gain_from_scaled(res.Ks)
+            ctrl = StateFeedback(K, plant.state_names)
+            rms = stationary_rms(ctrl.closed_loop(plant), list(ALLOWED_SIGNALS))
+            worst = max((rms[n] / b for n, b in cons.items()), default=0.0)
+            if worst <= 1.0 + FEAS_RTOL or repairs >= REPAIR_TRIES:
+                break
+            repairs += 1
+            tight = {n: b * min(1.0, cons[n] / max(rms[n], 1e-300)) ** (1 + repairs)
+                     if rms[n] > cons[n] else b for n, b in tight.items()}
+            sp_t = scaled_problem(plant, obj, tight)
+            res = solve_minimax(sp_t)
+        primal = max(rms[n] / t for n, t in obj.items())
+        if worst > 1.0 + FEAS_RTOL:
+            status = "inaccurate"
+            info["evidence"] = (f"the returned gain breaks a constraint by {worst - 1:.2e} "
+                                f"(tolerance {FEAS_RTOL:g}) after {repairs} repair(s); the bound "
+                                f"{bound:.6g} is still a certified lower bound")
+        info["repairs"] = repairs
+        res_primal = primal
+        info.update(dual_bound_ratio=bound, primal_ratio=res_primal,
+                    gap_relative=(res_primal - bound) / max(bound, 1e-300),
                     multipliers_objective=dict(zip(obj, res.mu.tolist())),
                     multipliers_constraints=dict(zip(cons, res.lam.tolist())),
                     iterations=res.iterations, solver_status=res.status,
@@ -486,7 +511,7 @@ class OptimalDesign:
             v.pop("Ks", None)
             info["sdp"] = v
         info["solve_time_s"] = time.perf_counter() - t0
-        return OptimalResult(res.status, res.dual_bound, res.primal_ratio, obj, cons, rms, K,
+        return OptimalResult(status, bound, res_primal, obj, cons, rms, K,
                              tuple(plant.state_names), info)
 
     def design(self, plant: NamedStateSpace):
