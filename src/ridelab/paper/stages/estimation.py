@@ -13,6 +13,8 @@ exists; it must return a mapping with
 
 from __future__ import annotations
 
+import math
+
 import importlib
 import importlib.util
 
@@ -26,7 +28,7 @@ ESTIMATION_SEED = 2021
 
 
 #: Seeds of the estimation runs (each a 100 s record at 0.01 s, as the paper).
-SEEDS = {"quick": 1, "full": 5}
+SEEDS = {"quick": 2, "full": 5}
 
 
 def _provider():
@@ -61,11 +63,15 @@ def _from_tables(tables):
         t7 = tables.table7(plant, ctrl, seeds=seeds, duration_s=100.0)
 
         def cells(rows):
-            return {sig: {w: {stat: v[stat]["mean"] for stat in ("mean", "max")}
+            return {sig: {w: {**{stat: v[stat]["mean"] for stat in ("mean", "max")},
+                              **{f"{stat}_sd": v[stat].get("std", float("nan"))
+                                 for stat in ("mean", "max")}}
                           for w, v in row.items()} for sig, row in rows.items()}
         notes = (f"ridelab.estimation.tables on the closed loop of the L2 design at the paper's "
                  f"rho, scenario '{t6['scenario']}', sensor noise '{t6['sensor_noise']}', "
-                 f"{len(seeds)} seeds x 100 s at 0.01 s; values are means over the seeds. "
+                 f"{len(seeds)} seeds x 100 s at 0.01 s; values are means over the seeds, `sd` their "
+                 f"spread (standard deviation across seeds: the scatter of one record such as "
+                 f"the paper's, used as its statistical error in the verdict). "
                  f"J: {fs['J_definition']} (eq 95 prints a sum, ~22 for equal filters; "
                  f"Table 5 shows ~1). Bias: mean and max of |estimate - truth| over the record.")
         return {"table5": {"b": [r["b"] for r in fs["rows"]],
@@ -91,12 +97,17 @@ def stage_estimation(ctx, report) -> None:
     t5 = ref["table5"]
     got = data["table5"]
     J_by_b = {round(float(b), 2): float(j) for b, j in zip(got["b"], got["J"])}
+    sd_by_b = {round(float(b), 2): float(j) for b, j in zip(got["b"], got.get(
+        "J_sd", [float("nan")] * len(got["b"])))}
     rows5 = []
     for b, pj in zip(t5["b"], t5["J"]):
         ours = J_by_b.get(round(b, 2), float("nan"))
+        sd = sd_by_b.get(round(b, 2), float("nan"))
         e = report.add(entry(f"table5.J.b{b:.2f}", float(pj), ours, "1", rounding=0.005,
+                             se=sd if math.isfinite(sd) else 0.0,
                              source=t5["source"] + f", b = {b:.2f}"))
-        rows5.append({"b": b, "paper J": pj, "ridelab J": ours, "verdict": e["verdict"]})
+        rows5.append({"b": b, "paper J": pj, "ridelab J": ours, "ridelab J sd": sd,
+                      "verdict": e["verdict"]})
     if J_by_b:
         best = min(J_by_b, key=J_by_b.get)
         report.add(entry("table5.best_b", float(t5["best_b"]), float(best), "1",
@@ -114,12 +125,15 @@ def stage_estimation(ctx, report) -> None:
             for col in t["columns"]:
                 for stat in ("mean", "max"):
                     paper = float(row[stat][col]) * float(row["si_factor"])
-                    ours = float(data[tab].get(key, {}).get(col, {}).get(stat, float("nan")))
+                    cell = data[tab].get(key, {}).get(col, {})
+                    ours = float(cell.get(stat, float("nan")))
+                    sd = float(cell.get(f"{stat}_sd", float("nan")))
                     e = report.add(entry(f"{tab}.{key}.{col}.{stat}", paper, ours,
-                                         unit_of_key(key), source=t["source"] +
-                                         f"; {col}, {stat}"))
+                                         unit_of_key(key), se=sd if math.isfinite(sd) else 0.0,
+                                         source=t["source"] + f"; {col}, {stat}"))
                     r[f"{col} {stat} paper"] = paper * f
                     r[f"{col} {stat} ridelab"] = ours * f
+                    r[f"{col} {stat} sd"] = sd * f
                     r[f"{col} {stat} verdict"] = e["verdict"]
             rows.append(r)
             biases["labels"].append(key)
