@@ -198,31 +198,54 @@ def test_hinf_norm_sharp_peak_matches_sweep(random_lmi):
     assert ours["norm"] >= ref * (1 - 1e-9)
 
 
+#: Riccati-only weightings: draws 0-14 of seed 7 in the quadratic reading and draws 0-9 in
+#: the literal one. Most take the certified bisection (the fast path's full test fails);
+#: its bracket is certified on both sides and measured <= 1.6e-4 wide on these draws
+#: (uncertain points near a blow-up of X stop it; 2.2 before the F lower bound, draw 2).
+RICCATI_CASES = [(i, "quadratic") for i in range(15)] + [(i, "literal") for i in range(10)]
+RICCATI_BRACKET_RTOL = 1e-3
+
+
 def test_riccati_random_weightings_verify(plant):
-    """Many weightings (Riccati only, fast): each central gain passes the independent check."""
+    """Many weightings (Riccati only): each central gain passes the independent check, the
+    bracket [gamma_lower, gamma_min] is narrow, and below gamma_lower no controller exists."""
     rng = np.random.default_rng(7)
-    for _ in range(15):
-        rho = 10 ** rng.uniform(0, 5, size=9)
-        data = L2GainDesign(weights=rho).problem(plant)
+    rhos = [10 ** rng.uniform(0, 5, size=9) for _ in range(15)]
+    for i, w in RICCATI_CASES:
+        data = L2GainDesign(weights=rhos[i], weighting=w).problem(plant)
         ric = hinf_gamma_riccati(*data, margin=0.01)
         v = verify_state_feedback(*data, ric.K, ric.gamma)
-        assert v["hinf_norm"] <= ric.gamma * (1 + 1e-6)
+        assert v["hinf_norm"] <= ric.gamma * (1 + 1e-6), (i, w)
+        assert ric.gamma_lower <= ric.gamma_min <= ric.gamma_lower * (1 + RICCATI_BRACKET_RTOL)
         # below gamma_lower no central controller exists
         with pytest.raises(SolverError):
             hinf_central_gain(*data, ric.gamma_lower * (1 - 1e-4))
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "known defect: draw 15 of seed 7, literal reading: gamma_min is set by X blowing up (the "
-    "hyperbolicity root is 380.94, the full test fails up to ~385.9); the bisection on the "
-    "full test meets spurious failures near the blow-up and returns 385.944 (LMI: 385.923), "
-    "while gamma_lower * (1 - 1e-4) = 385.905 is feasible (independently verified norm)."))
 def test_riccati_lower_bound_at_x_blowup(plant):
+    """Formerly strict xfail (draw 15 of seed 7, literal): gamma_min is set by X blowing up
+    (hyperbolicity root 380.94); the full test fails spuriously near the blow-up, and the
+    bisection on it returned 385.944. Now the bisection runs on certificates (verified gain /
+    stabilising indefinite X). Reference infimum 385.788 (measured: the Newton-refined
+    stabilising X is indefinite, lambda_min = -2.7 lambda_max, at 385.7838, and a gain with
+    verified norm 385.7975 exists; tolerance 1e-4 covers that 4e-5 uncertainty). The LMI
+    (Clarabel) stops at 385.923, a feasible point 3.5e-4 above the infimum."""
     rng = np.random.default_rng(7)
     for _ in range(16):
         rho = 10 ** rng.uniform(0, 5, size=9)
     data = L2GainDesign(weights=rho, weighting="literal").problem(plant)
     ric = hinf_gamma_riccati(*data, margin=0.01)
+    assert ric.info["method"] == "certified_bisection"
+    assert ric.gamma_min == pytest.approx(385.788, rel=1e-4)
+    assert 380.94 <= ric.gamma_lower <= ric.gamma_min <= ric.gamma_lower * (1 + 1e-4)
+    lmi = hinf_state_feedback_lmi(*data, check_structure=False)
+    assert ric.gamma_min <= lmi.gamma * (1 + 1e-6)
+    v = verify_state_feedback(*data, ric.K, ric.gamma)
+    assert v["hinf_norm"] <= ric.gamma * (1 + 1e-6)
+    # an independent gain at 1e-3 above gamma_min verifies; below gamma_lower none exists
+    K, _ = hinf_central_gain(*data, ric.gamma_min * (1 + 1e-3))
+    assert verify_state_feedback(*data, K, ric.gamma_min * (1 + 1e-3))["hinf_norm"] <= \
+        ric.gamma_min * (1 + 1e-3) * (1 + 1e-6)
     with pytest.raises(SolverError):
         hinf_central_gain(*data, ric.gamma_lower * (1 - 1e-4))
 

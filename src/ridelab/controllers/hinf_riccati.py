@@ -32,7 +32,14 @@ j w1, j w2 on the axis) is therefore smooth and ~linear through the root, and Br
 converges in a handful of 2n x 2n eigenvalue computations. The final gamma is certified by
 the full test (invariant subspace, X >= 0, residual). If the final full test fails although
 H is hyperbolic (the other way to lose feasibility: X loses definiteness or blows up), the
-iteration falls back to bisection on the full test.
+iteration falls back to a bisection on *certificates* (:func:`_certified_bisection`): a gamma
+is feasible when the gain (R2) of some Newton-refined X gives a closed loop with verified
+H-inf norm <= gamma (:func:`.verify.hinf_norm`; needs no accurate X), infeasible when a
+stabilising solution of (R1) is clearly indefinite (beyond its first-order error) or the
+Hamiltonian has a certified axis eigenvalue, and uncertain otherwise; only certified points
+narrow the bracket. (A failed full test is not a certificate of infeasibility: near the
+blow-up of X it fails spuriously, draw 15 of seed 7 literal, where the former bisection on the
+full test returned 385.944 for the infimum 385.788.)
 
 Robust path (only when the fast path's certificate fails): on ill-conditioned weightings
 (literal reading, random rho) H has a gamma-independent eigenvalue cluster near 0 whose
@@ -517,13 +524,170 @@ def _central(game: _Game, gamma_s: float):
     return None, why, None
 
 
+#: A gain certifies gamma when the verified upper bound of its closed-loop H-inf norm is
+#: <= gamma (1 + CERTIFICATE_RTOL) (:func:`.verify.hinf_norm`, its own tolerance 1e-9).
+CERTIFICATE_RTOL = 1e-9
+#: The first-order error E of a Riccati solution (Newton correction) is trusted as its error
+#: bound only when |E| <= LINEARISATION_RTOL |X| (the neglected term E S E is then ~1e-2 E).
+LINEARISATION_RTOL = 1e-2
+#: Fractions of the log-bracket tried, in order, when a bisection point is uncertain.
+BISECTION_FRACTIONS = (0.5, 0.75, 0.25, 0.9, 0.97)
+
+
+@dataclass
+class _Verdict:
+    """Outcome of :func:`_classify` at one gamma (scaled units): ``status`` is "feasible"
+    (``norm`` = verified closed-loop norm of ``K_scaled`` <= gamma (1 + CERTIFICATE_RTOL)),
+    "infeasible" (a stabilising, clearly indefinite Riccati solution, or an imaginary-axis
+    eigenvalue certified by F) or "uncertain" (no certificate either way)."""
+
+    status: str
+    reason: str
+    X: np.ndarray | None = None
+    K_scaled: np.ndarray | None = None
+    norm: float = np.inf
+    extra: dict[str, Any] | None = None
+
+
+def _verified_norm(game: _Game, Ks: np.ndarray) -> float:
+    """Upper bound of ||T_zw||_inf (scaled units) of u = Ks x by the independent analysis
+    Hamiltonian of :func:`.verify.hinf_norm`; inf if the closed loop is not Hurwitz."""
+    from .verify import hinf_norm
+    Acl = game.As + game.B2s @ Ks
+    if not np.all(np.isfinite(Acl)):
+        return np.inf
+    try:
+        return float(hinf_norm(Acl, game.B1s, game.C1s + game.D12s @ Ks, rtol=1e-9)["norm"])
+    except (ModelStructureError, SolverError, np.linalg.LinAlgError):
+        return np.inf
+
+
+def _schur_start(game: _Game, gamma_s: float, q_shift: float = 0.0):
+    """Stable-subspace X of H(gamma) (with Q + q_shift I), no checks; None if the ordering
+    fails. Only a starting point for Newton: the verdict never trusts it."""
+    H = game.hamiltonian(gamma_s)
+    n = game.n
+    if q_shift:
+        H[n:, :n] -= q_shift * np.eye(n)
+    ev = np.sort(sla.eigvals(H, check_finite=False).real)
+    cut = 0.5 * (ev[n - 1] + ev[n])
+    try:
+        _, U, sdim = sla.schur(H, output="real", sort=lambda re, im: re < cut,
+                               check_finite=False)
+        if sdim != n:
+            return None
+        X = np.linalg.solve(U[:n, :n].T, U[n:, :n].T).T
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    X = 0.5 * (X + X.T)
+    return X if np.all(np.isfinite(X)) else None
+
+
+def _classify(game: _Game, gamma_s: float, warm: np.ndarray | None = None,
+              warm_infeasible: np.ndarray | None = None) -> _Verdict:
+    """Certificate of feasibility or infeasibility of gamma_s (scaled), needing no accurate X.
+
+    Candidates X (Newton-refined on (R1)): from ``warm`` and ``warm_infeasible`` (the X of
+    the nearest certified feasible / infeasible gamma: continuation from either side), the ordered Schur form of H(gamma), and the regularised Schur forms (Q + eps I). For each:
+
+    * feasible if the gain (R2) of X gives a Hurwitz closed loop with verified norm <= gamma
+      (1 + CERTIFICATE_RTOL): a gain achieving gamma exists, whatever the accuracy of X;
+    * infeasible if X solves (R1) (residual <= RICCATI_RTOL), is stabilising (Ab + S X
+      Hurwitz, so it is *the* stabilising solution, which is unique) and lambda_min(X) <
+      -(X_PSD_RTOL lambda_max(X) + 10 |E|), E the first-order error (the Newton correction
+      Aw'E + E Aw = -Res, trusted if |E| <= LINEARISATION_RTOL |X|): gamma is achievable iff that solution is PSD (Zhou, Doyle & Glover
+      1996, the state-feedback H-inf theorem).
+
+    The first certificate found is returned; otherwise "uncertain"."""
+    S = game.S1 / gamma_s ** 2 - game.S2
+    qmax = max(np.abs(game.Q).max(), 1e-300)
+    starts = [("warm_newton", lambda: warm), ("warm_newton_from_below", lambda: warm_infeasible),
+              ("schur_newton", lambda: _schur_start(game, gamma_s))]
+    starts += [(f"regularised_newton (eps {eps:g})",
+                (lambda e=eps: _schur_start(game, gamma_s, e * qmax)))
+               for eps in REGULARISATION_STEPS]
+    for route, make in starts:
+        X0 = make()
+        if X0 is None:
+            continue
+        with np.errstate(over="ignore", invalid="ignore"):   # divergent Newton: discarded
+            X = _newton(game, X0, gamma_s)
+        if not np.all(np.isfinite(X)):
+            continue
+        Ks = game.gain(X)
+        nrm = _verified_norm(game, Ks)
+        res = game.residual(X, gamma_s)
+        if nrm <= gamma_s * (1.0 + CERTIFICATE_RTOL):
+            return _Verdict("feasible", route, X, Ks, nrm, {
+                "riccati_residual_rel": res, "K_scaled": Ks, "route": f"certified {route}",
+                "verified_norm_scaled": nrm})
+        if res > RICCATI_RTOL:
+            continue
+        Aw = game.Ab + S @ X
+        if not np.linalg.eigvals(Aw).real.max() < 0:
+            continue
+        Res = game.Ab.T @ X + X @ game.Ab + X @ S @ X + game.Q
+        try:
+            E = sla.solve_continuous_lyapunov(Aw.T, -0.5 * (Res + Res.T))
+        except (np.linalg.LinAlgError, ValueError):
+            continue
+        xe = np.linalg.eigvalsh(X)
+        err = np.linalg.norm(E, 2)
+        if err > LINEARISATION_RTOL * np.abs(xe).max():
+            continue                          # too far from a solution for E to bound it
+        if xe[0] < -(X_PSD_RTOL * max(xe[-1], 0.0) + 10.0 * err):
+            return _Verdict("infeasible", f"stabilising X indefinite ({route})", X)
+    return _Verdict("uncertain", "no certificate")
+
+
+def _certified_bisection(game: _Game, lo: float, hi0: float, rtol: float):
+    """gamma_min by bisection on certificates (scaled units): returns (hi, lo, verdict at hi,
+    number of uncertain points). ``lo`` must be certified infeasible (a lower bound); the
+    bracket is narrowed only by certified points, hi set to the verified norm of the
+    certifying gain (itself a feasible gamma). Uncertain points (X near its blow-up, where
+    the eigenvalue cluster of H spoils every route) are skipped: other points of the bracket
+    are tried (BISECTION_FRACTIONS); if all are uncertain, the bracket stays as it is."""
+    hi, X_lo = hi0, None
+    while True:
+        v = _classify(game, hi)
+        if v.status == "feasible":
+            break
+        if v.status == "infeasible":
+            lo, X_lo = hi, v.X
+        hi *= 2.0
+        if hi > 1e14 * max(hi0, 1.0):
+            raise SolverError("no gamma has a verified central controller", status="no_certificate")
+    best = v
+    hi = min(hi, v.norm)              # ||T|| < the verified bound: the bound is feasible
+    uncertain = 0
+    while hi / lo - 1.0 > rtol:
+        progressed = False
+        for frac in BISECTION_FRACTIONS:
+            g = lo * (hi / lo) ** frac
+            v = _classify(game, g, warm=best.X, warm_infeasible=X_lo)
+            if v.status == "feasible" and v.norm < hi:
+                best, hi, progressed = v, v.norm, True
+                break
+            if v.status == "infeasible":
+                lo, X_lo, progressed = g, v.X, True
+                break
+            uncertain += 1
+        if not progressed:
+            break
+    return hi, lo, best, uncertain
+
+
 def hinf_gamma_riccati(A, B1, B2, C1, D12, rtol: float = 1e-7, margin: float | None = None,
                        check_structure: bool = True) -> RiccatiResult:
     """gamma_min of the H-inf state-feedback problem by game-Riccati gamma-iteration.
 
-    Returns a :class:`RiccatiResult`; ``gamma_min`` is the smallest gamma found whose Riccati
-    solution passed the full test (stabilising, PSD, residual <= RICCATI_RTOL), and
-    ``gamma_lower`` an infeasible value, ``gamma_min / gamma_lower - 1 <= ~rtol``. With
+    Returns a :class:`RiccatiResult`; ``gamma_min`` is certified feasible (its Riccati
+    solution passed the full test: stabilising, PSD, residual <= RICCATI_RTOL; or, on the
+    robust path, a gain with independently verified closed-loop norm <= gamma_min) and
+    ``gamma_lower`` certified infeasible (imaginary-axis eigenvalue of H, or a stabilising
+    indefinite X), ``gamma_min / gamma_lower - 1 <= ~rtol`` except when uncertain points stop
+    the certified bisection (X blowing up in an ill-resolved direction: measured ~5e-6 on draw
+    15 of seed 7, literal); ``info["bracket_rtol"]`` records the width achieved. With
     ``margin``, also the central controller (R2) at gamma = (1 + margin) gamma_min in
     ``K`` (original units, u = K x). Raises :class:`ModelStructureError` if the problem's
     assumptions fail and :class:`SolverError` if the iteration cannot certify a gamma.
@@ -551,34 +715,42 @@ def hinf_gamma_riccati(A, B1, B2, C1, D12, rtol: float = 1e-7, margin: float | N
         lo = 1.0 / np.sqrt(s_infeas)
         cand = 1.0 / np.sqrt(s_feas) if s_feas > 0 else np.inf
     X, why, extra = _central(game, cand)
+    uncertain = 0
     if X is None:
-        # fall back: bisection on the full test above the hyperbolicity root
-        method = "bisection_full_test"
-        lo_f, hi_f = max(lo, cand / (1 + rtol)), cand
-        while True:
-            hi_f *= 2.0
-            if hi_f > 1e14:
-                raise SolverError("no gamma passes the full Riccati test", status=why)
-            X, why2, extra = _central(game, hi_f)
-            if X is not None:
-                break
-            lo_f = hi_f
-        while hi_f / lo_f - 1 > rtol:
-            mid = np.sqrt(lo_f * hi_f)
-            Xm, _, em = _central(game, mid)
-            if Xm is None:
-                lo_f = mid
-            else:
-                hi_f, X, extra = mid, Xm, em
-        cand, lo = hi_f, lo_f
+        # fall back: bisection on certificates above the certified lower bound lo (the full
+        # test's failure at cand is *not* a certificate of infeasibility: near the blow-up of
+        # X it fails spuriously, draw 15 of seed 7, literal)
+        method = "certified_bisection"
+        if w_peak is not None:
+            # F(j w_peak) >= gamma^2 puts an eigenvalue of H(gamma) on the axis: a certified
+            # lower bound (the bracket search's lo can be far below it, draw 2 seed 7 literal)
+            f_peak = game.f_direct(w_peak)
+            if f_peak > 0:
+                lo = max(lo, float(np.sqrt(f_peak)))
+                cand = max(cand, lo)
+        cand, lo, verdict, uncertain = _certified_bisection(game, lo, cand, rtol)
+        X, extra = verdict.X, verdict.extra
+        # the eigenvalue-count lower bound and the verified norm can disagree at rounding
+        # level (measured 2.6e-7 relative, draw 17 of seed 7, literal): keep lo <= gamma_min
+        lo = min(lo, cand)
     gamma_min = cand / sc.gamma_factor
     info = {"method": method, "hamiltonian_evaluations": game.evals,
             "riccati_residual_rel_at_gamma_min": extra["riccati_residual_rel"],
-            "riccati_route_at_gamma_min": extra["route"], "scaling": sc}
+            "riccati_route_at_gamma_min": extra["route"], "scaling": sc,
+            "uncertain_points": uncertain, "bracket_rtol": cand / lo - 1.0 if lo > 0 else np.inf}
     out = RiccatiResult(gamma_min, (lo if lo > 0 else 0.0) / sc.gamma_factor, info=info)
     if margin is not None:
         gam_s = cand * (1.0 + margin)
         Xc, why, ex = _central(game, gam_s)
+        if Xc is not None and method == "certified_bisection" and \
+                _verified_norm(game, ex["K_scaled"]) > gam_s * (1.0 + CERTIFICATE_RTOL):
+            # robust path: the full test is not trusted (on draw 2 of seed 7, quadratic, a
+            # Schur X with residual 2e-9 passed it and its gain missed gamma by 3e-4)
+            Xc, why = None, "gain_not_verified"
+        if Xc is None:
+            v = _classify(game, gam_s, warm=X)
+            if v.status == "feasible":
+                Xc, ex = v.X, v.extra
         if Xc is None:
             raise SolverError(f"the central Riccati controller at gamma = {gam_s / sc.gamma_factor:.6g} "
                               f"failed", status=why)
@@ -594,13 +766,25 @@ def hinf_gamma_riccati(A, B1, B2, C1, D12, rtol: float = 1e-7, margin: float | N
 def hinf_central_gain(A, B1, B2, C1, D12, gamma: float) -> tuple[np.ndarray, dict[str, Any]]:
     """Central H-inf state-feedback gain (R2) at a given gamma (original units).
 
-    Raises :class:`SolverError` (status: imaginary_axis, x_not_psd, x_unbounded, residual,
-    not_stabilising) if gamma is not achievable or the solution fails its checks.
+    The gain is returned only if its closed loop verifies (Hurwitz, H-inf norm <= gamma by
+    :func:`.verify.hinf_norm`); if the Schur/regularised solution fails that, the certified
+    candidates of :func:`_classify` are tried. Raises :class:`SolverError` (status:
+    imaginary_axis, x_not_psd, x_unbounded, residual, not_stabilising, gain_not_verified) if
+    gamma is not achievable or no candidate verifies.
     """
     A, B1, B2, C1, D12 = _as_arrays(A, B1, B2, C1, D12)
     data, sc = scale_hinf_problem(A, B1, B2, C1, D12)
     game = _Game(*data)
-    X, why, ex = _central(game, gamma * sc.gamma_factor)
+    gam_s = gamma * sc.gamma_factor
+    X, why, ex = _central(game, gam_s)
+    if X is not None and _verified_norm(game, ex["K_scaled"]) > gam_s * (1 + CERTIFICATE_RTOL):
+        # the full test can pass an inaccurate X whose gain misses gamma (draw 2 of seed 7,
+        # quadratic: by 2e-3, at an infeasible gamma): the gain itself must verify
+        X, why = None, "gain_not_verified"
+    if X is None:
+        v = _classify(game, gam_s)
+        if v.status == "feasible":
+            X, ex = v.X, v.extra
     if X is None:
         raise SolverError(f"gamma = {gamma:.6g} is not achievable by the Riccati test",
                           status=why)
