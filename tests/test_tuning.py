@@ -48,7 +48,7 @@ def _history_key(result):
 def test_fast_fitness_equals_the_full_design_and_evaluation(problem, data):
     rec = evaluate_candidate(data, PAPER_RHO)
     plant = problem.plant()
-    ev = evaluate(plant, L2GainDesign(weights=PAPER_RHO).design(plant))
+    ev = evaluate(plant, L2GainDesign(weights=PAPER_RHO, rtol=data.rtol).design(plant))
     for name in S.TABLE4_INDICES + S.CONTROL_INPUTS:
         # same gain (same Riccati call), same Lyapunov covariance: agreement to round-off
         assert rec["rms"][name] == pytest.approx(ev.rms[name], rel=1e-7)
@@ -60,13 +60,25 @@ def test_fast_fitness_equals_the_full_design_and_evaluation(problem, data):
     assert rec["penalised"] >= len(FITNESS_INDICES)
 
 
-def test_penalty_ranks_feasible_below_infeasible_below_failed(data):
+def _failing_riccati(monkeypatch):
+    """Make every Riccati design fail as a solver can (the certified gamma-iteration now
+    solves the weightings that used to fail, so the failure is injected)."""
+    import ridelab.controllers.hinf_riccati as hr
+    from ridelab.errors import SolverError
+
+    def fail(*a, **k):
+        raise SolverError("injected failure", status="imaginary_axis")
+    monkeypatch.setattr(hr, "hinf_gamma_riccati", fail)
+
+
+def test_penalty_ranks_feasible_below_infeasible_below_failed(data, monkeypatch):
     feas = evaluate_candidate(data, FEASIBLE_RHO)
     assert feas["status"] == "ok" and feas["feasible"]
     assert all(feas["rms"][n] < data.passive_rms[i] for n, i in
                zip(FITNESS_INDICES, data.perf))
     assert feas["penalised"] == feas["fitness"] < len(FITNESS_INDICES)
     infeas = evaluate_candidate(data, PAPER_RHO)
+    _failing_riccati(monkeypatch)
     failed = evaluate_candidate(data, [1.0] + [1e-8] * 8)
     assert failed["status"].startswith("solver:") and failed["fitness"] is None
     assert math.isfinite(failed["penalised"]) and failed["penalised"] == FAILED_PENALTY
@@ -178,9 +190,8 @@ def test_interrupted_and_resumed_run_equals_uninterrupted(problem, tmp_path):
                out_dir=tmp_path / "cut", resume=True, progress=_quiet)
 
 
-def test_failed_designs_are_penalised_and_counted_not_raised():
-    # weights 1e-8..1e-6 on 8 outputs against rho_1 = 1: the game Hamiltonian is on the
-    # imaginary axis for these (seen: every candidate fails with status imaginary_axis)
+def test_failed_designs_are_penalised_and_counted_not_raised(monkeypatch):
+    _failing_riccati(monkeypatch)
     bad = SearchBounds((1.0,) + (1e-8,) * 8, (1.0,) + (1e-7,) * 8, name="bad")
     res = run_ga(TuningProblem(bounds=bad), GAConfig(population=4, generations=1, seed=0),
                  progress=_quiet)

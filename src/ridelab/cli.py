@@ -95,7 +95,8 @@ def _controller(name: str, params):
     if Path(name).is_file():
         return load_controller(name)
     if Path(name).is_dir():
-        return L2GainDesign(weights=_tuned_weights(name)).design(
+        from .tuning.problem import FITNESS_RTOL
+        return L2GainDesign(weights=_tuned_weights(name), rtol=FITNESS_RTOL).design(
             driver_seat_half_car(params, rear_delay="pade"))
     raise ParameterError("ridelab", "--controller", CONTROLLER_HELP, name)
 

@@ -27,7 +27,7 @@ from ..params.types import Parameters
 from .checkpoint import CHECKPOINT_FILE, load_checkpoint, load_result
 from .executors import make_executor
 from .ga import DEFAULT_GENERATIONS, DEFAULT_POPULATION, GAConfig, run_ga
-from .problem import PAPER_FORCE_BUDGET_N, TuningProblem
+from .problem import FITNESS_RTOL, PAPER_FORCE_BUDGET_N, TuningProblem
 
 
 def parse_force_budget(text: str | Sequence[float] | None) -> tuple[float, float] | None:
@@ -127,7 +127,7 @@ def design_l2_from(weights_dir: str, params: Parameters | None = None) -> dict[s
     plant = driver_seat_half_car(params, rear_delay="pade")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        c = L2GainDesign(weights=rho).design(plant)
+        c = L2GainDesign(weights=rho, rtol=FITNESS_RTOL).design(plant)
     return {"weights": rho, "weights_from": str(weights_dir), "gamma_min": c.info["gamma_min"],
             "gamma": c.info["gamma"], "gain": np.asarray(c.K).tolist(),
             "state_names": list(c.state_names), "warnings": [str(w.message) for w in caught],
@@ -144,7 +144,7 @@ def analyze_tuned(controller_dir: str, params: Parameters | None = None) -> dict
     plant = driver_seat_half_car(params, rear_delay="pade")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        c = L2GainDesign(weights=rho).design(plant)
+        c = L2GainDesign(weights=rho, rtol=FITNESS_RTOL).design(plant)
     ev, pas = evaluate(plant, c), evaluate(plant, Passive())
     return {"controller": "l2_tuned", "weights": rho, "weights_from": str(controller_dir),
             "evaluation": ev.to_dict(), "percent_change_vs_passive": ev.percent_change(pas)}

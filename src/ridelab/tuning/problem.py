@@ -193,7 +193,16 @@ class FitnessData:
     force_budget_n: tuple[float, float] | None = None
     bandwidth_limit_hz: float | None = None
     margin: float = DESIGN_MARGIN
-    rtol: float = 1e-7
+    #: (FITNESS_RTOL) Relative accuracy of gamma_min in each fitness evaluation. The design sits at
+    #: (1 + margin) gamma_min with margin 1e-2, so 1e-4 moves its gamma by at most 1e-4
+    #: relative; a tighter bracket costs up to 50x more on weightings that need the certified
+    #: bisection (measured: mean 0.23 s at 1e-7 vs 0.022 s at 1e-4 over 30 random wide rho).
+    rtol: float = 1e-4      # = FITNESS_RTOL
+
+
+#: gamma_min accuracy of the GA's fitness; designs rebuilt from a tuning result use it too, so
+#: they are the designs the GA scored.
+FITNESS_RTOL = FitnessData.rtol
 
 
 def _eval_failure(reason: str, rho) -> dict[str, Any]:

@@ -51,7 +51,8 @@ def tuned_design(ctx):
     result = run_ga(problem, cfg, progress=say if callable(say) else False)
     best = result["best"]
     rho = [float(r) for r in best["rho"]]
-    ctrl = L2GainDesign(weights=rho, weighting="quadratic").design(ctx.plant)
+    from ...tuning.problem import FITNESS_RTOL
+    ctrl = L2GainDesign(weights=rho, weighting="quadratic", rtol=FITNESS_RTOL).design(ctx.plant)
     hist = result["history"]
     history = {"generation": [h["generation"] for h in hist],
                "best": [h["best_penalised"] for h in hist],
