@@ -40,6 +40,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.lib.stride_tricks import as_strided
+from scipy.linalg.blas import dgemm as _dgemm
 
 from ..errors import ParameterError
 from .kalman import FilterEngine, KalmanFilter, _as_float
@@ -113,87 +115,241 @@ class SageHusaEngine(FilterEngine):
 
 
 class FastSageHusaEngine(SageHusaEngine):
-    """The Sage-Husa recursion of the module docstring with fewer passes over the (n_seeds,
-    n, n) covariance stack (same results to rounding; the tests compare it with the reference
-    engine step by step).
+    """The Sage-Husa recursion of the module docstring, evaluated with a few large BLAS calls
+    per step (same results to rounding; the tests compare it with the reference engine).
 
-    Per step: eq (83) as two stacked matmuls into preallocated buffers; P H^T by one gemm of
-    the reshaped stack; S^-1 batched (6 x 6); eq (93) xhat += (P H^T) (S^-1 e); eq (94) as
-    P[k|k] = P[k|k-1] - (P H^T) S^-1 (P H^T)^T, which is the expanded Joseph form
-    P - L (HP) - (HP)^T L^T + L S L^T with the exact gain L = P H^T S^-1 (the last two terms
-    cancel: L S L^T = L (HP)); one matmul and one subtraction instead of four matmuls,
-    three subtractions and a symmetrisation. Missing or rejected channels: their gain column
-    is zero, as in the reference.
+    Layout. The covariances and the estimates of all seeds live in one array
+    ``B`` (n, n_seeds, n + 1): ``B[:, s, :n] = P_s``, ``B[:, s, n] = xhat_s``. Then
+
+    * eqs (83) + (89) for all seeds are two gemms, ``Phi @ B`` as (n) x (n) @ (n) x (S (n+1))
+      and ``(.) @ blockdiag(Phi^T, 1)`` as (n S) x (n+1) @ (n+1) x (n+1) with Qd accumulated
+      by the gemm (beta = 1): [Phi P Phi^T + Qd, Phi xhat];
+    * ``H @ B`` is one gemm giving [H P_s, H xhat_s] (U^T and the predicted measurement),
+      and H P H^T one more;
+    * S_s^-1 (6 x 6, eq 91) for all seeds at once by a symmetric sweep (Gauss-Jordan for
+      symmetric positive definite matrices) vectorised over the seeds (no per-matrix LAPACK
+      call; S is positive definite, no pivoting is needed);
+    * eqs (93) and (94) are one batched rank-2p product per seed,
+      [U, L/2] [L^T/2, 0; U^T, -2 eps] = [(U L^T + L U^T)/2, -L eps], subtracted from B.
+
+    Eq (94). With the exact gain L = U S^-1 (U = P H^T) the Joseph form of the reference
+    engine, P - L U^T - U L^T + L S L^T, equals P - U S^-1 U^T; it is evaluated here in the
+    symmetric arrangement P - (U L^T + L U^T)/2 (symmetric up to the order of the terms, so
+    no separate symmetrisation pass). Measured against the reference engine (Joseph form,
+    symmetrised every step): 2e-12 relative on the estimates over 10,000 steps x 100 seeds
+    (``python -m benchmarks estimation``); the tests check 1e-9 with NaN samples, the gate,
+    the full structure and the mean estimate.
+
+    Missing or rejected channels: their rows and columns of S are replaced by the identity
+    and their rows of U^T by 0 (zero gain column), as in the reference engine.
+    ``P`` and ``x`` are properties: reading gives a copy (n_seeds, n, n) / (n_seeds, n),
+    assigning writes into ``B``.
     """
 
     def __init__(self, *args, **kw):
         super().__init__(*args, **kw)
-        s, n, _ = self.P.shape
-        p = self.R.shape[1]
-        self._buf = np.empty_like(self.P)
-        self._left = np.empty((s, n, 2 * p))
-        self._right = np.empty((s, 2 * p, n))
+        n, p, S = self.model.n_states, self.model.n_measurements, self.n_seeds
+        m = n + 1
+        self._n, self._p = n, p
+        B = np.zeros((n, S, m))
+        B[:, :, :n] = self._pending.pop("P").transpose(1, 0, 2)
+        B[:, :, n] = self._pending.pop("x").T
+        self.B = B
+        self._C = np.empty_like(B)
+        PhiTe = np.zeros((m, m))
+        PhiTe[:n, :n] = self.PhiT
+        PhiTe[n, n] = 1.0
+        self._PhiTe = PhiTe
+        self._Phie_F = np.asfortranarray(PhiTe.T)          # Phi_e for the Fortran-order gemm
+        self._HTe = np.zeros((m, p))
+        self._HTe[:n] = self.HT
+        self._Qe = np.zeros((n, 1, m))
+        self._Qe[:, 0, :n] = self.Q
+        self._R3 = np.zeros((3 * p, S, m))                 # [U^T; L^T/2; U^T], see above
+        self._HPH = np.empty((p, S, p))                    # [a, s, b] = (H P_s H^T)[a, b]
+        self._M = np.empty((p, p, S))                      # S_s, then -S_s^-1
+        self._tmp = np.empty((p, p, S))
+        self._row = np.empty((p, S))
+        self._piv = np.empty(S)
+        self._Si2 = np.empty((S, p, p))
+        self._t1 = np.empty((S, p))
+        it = B.itemsize
+        self._Mdiag = as_strided(self._M, shape=(p, S), strides=((p + 1) * S * it, it))
+        self._hdiag = as_strided(self._HPH, shape=(S, p), strides=(p * it, (S * p + 1) * it))
+        self._floor2 = self.floor * self.scale ** 2
+        self._gemm_beta = _gemm_beta_works()
+        # gemm blocks small enough for OpenBLAS to run each on one thread (see _blocks)
+        self._cols_phi = _blocks(S * m, n * n)          # Phi @ B, columns of (n, S m)
+        self._rows_phi = _blocks(n * S, m * m)          # (.) @ Phi_e^T, rows of (n S, m)
+        self._cols_h = _blocks(S * m, p * n)            # H @ B
+        self._rows_h = _blocks(p * S, m * p)            # U^T @ H^T
 
+    # -- P and x live in B -------------------------------------------------------------------
+    def _get(self, name):
+        if "B" not in self.__dict__:
+            return self._pending[name]
+        n = self._n
+        if name == "P":
+            return np.ascontiguousarray(self.B[:, :, :n].transpose(1, 0, 2))
+        return np.ascontiguousarray(self.B[:, :, n].T)
+
+    def _set(self, name, value):
+        if "B" not in self.__dict__:
+            self.__dict__.setdefault("_pending", {})[name] = np.asarray(value, float)
+            return
+        n = self._n
+        value = np.asarray(value, float)
+        if name == "P":
+            self.B[:, :, :n] = np.broadcast_to(value, (self.n_seeds, n, n)).transpose(1, 0, 2)
+        else:
+            self.B[:, :, n] = np.broadcast_to(value, (self.n_seeds, n)).T
+
+    P = property(lambda self: self._get("P"), lambda self, v: self._set("P", v))
+    x = property(lambda self: self._get("x"), lambda self, v: self._set("x", v))
+
+    # -- one step ------------------------------------------------------------------------------
     def step(self, z: np.ndarray, u_prev: np.ndarray | None = None) -> np.ndarray:
-        m = self.model
-        s, p = self.n_seeds, m.n_measurements
-        z = np.asarray(z, float).reshape(s, p)
-        P = self.P
-        n = P.shape[-1]
+        S, n, p = self.n_seeds, self._n, self._p
+        z = np.asarray(z, float).reshape(S, p)
+        B, C, R3 = self.B, self._C, self._R3
         if not self.first:
-            self.x = self.x @ self.PhiT                                         # eq (89)
+            # eqs (83), (89): [Phi P Phi^T + Qd, Phi xhat] for all seeds, two gemms
+            B2, C2 = B.reshape(n, -1), C.reshape(n, -1)
+            for c in self._cols_phi:
+                np.matmul(self.Phi, B2[:, c], out=C2[:, c])
+            B2, C2 = B.reshape(n * S, -1), C.reshape(n * S, -1)
+            if self._gemm_beta:
+                np.copyto(B, self._Qe)
+                for r in self._rows_phi:
+                    _dgemm(1.0, self._Phie_F, C2[r].T, beta=1.0, c=B2[r].T, overwrite_c=1)
+            else:
+                for r in self._rows_phi:
+                    np.matmul(C2[r], self._PhiTe, out=B2[r])
+                B += self._Qe
             if u_prev is not None and self.GuT.shape[0]:
-                self.x += u_prev @ self.GuT
-            np.matmul(self.Phi, P, out=self._buf)                               # eq (83)
-            np.matmul(self._buf, self.PhiT, out=P)
-            P += self.Q
+                B[:, :, n] += (u_prev @ self.GuT).T
         self.first = False
-        zp = self.x @ self.HT
+        UT = R3[:p]
+        B2, U2 = B.reshape(n, -1), UT.reshape(p, -1)
+        for c in self._cols_h:
+            np.matmul(self.H, B2[:, c], out=U2[:, c])                   # [H P_s, H xhat_s]
+        U2, HPH2 = UT.reshape(p * S, -1), self._HPH.reshape(p * S, p)
+        for r in self._rows_h:
+            np.matmul(U2[r], self._HTe, out=HPH2[r])                    # H P_s H^T
+        zp = UT[:, :, n].T
         if u_prev is not None and self.DuT.shape[0]:
             zp = zp + u_prev @ self.DuT
         mask = np.isfinite(z)
-        self.missing += ~mask
-        e = np.where(mask, z - zp, 0.0)
+        full = bool(mask.all())
+        if full:
+            e = z - zp
+        else:
+            self.missing += ~mask
+            e = np.where(mask, z - zp, 0.0)
         e_raw = e
         if self.estimate_mean:
             e = np.where(mask, e - self.r, 0.0)                                 # eq (92)
-        PHt = (P.reshape(s * n, n) @ self.HT).reshape(s, n, p)                  # P H^T
-        HPH = np.matmul(self.H, PHt)                                            # H P H^T
         if self.gate is not None:
-            Sd = np.diagonal(HPH, axis1=1, axis2=2) + np.diagonal(self.R, axis1=1, axis2=2)
+            Sd = self._hdiag + np.diagonal(self.R, axis1=1, axis2=2)
             rej = mask & (e * e > self.gate ** 2 * Sd)
             if rej.any():
                 self.rejections += rej
                 mask = mask & ~rej
+                full = False
                 e = np.where(mask, e, 0.0)
-        self._adapt(e, HPH, mask, e_raw)                                        # eqs (87)-(88)
-        self.last_innovation = e
-        if mask.all():
-            Sm = HPH + self.R
+        if full and self.structure == "diagonal":
+            self._adapt_diagonal(e, e_raw)                                      # eqs (87)-(88)
         else:
-            mm = mask[:, :, None] & mask[:, None, :]
-            Sm = np.where(mm, HPH + self.R, 0.0) + (~mask)[:, :, None] * self._eye_p
-            PHt = PHt * mask[:, None, :]
-        LT = np.matmul(np.linalg.inv(Sm), PHt.transpose(0, 2, 1))               # L^T, eq (91)
-        self.x += np.matmul(e[:, None, :], LT)[:, 0]                            # eq (93)
-        # eq (94), expanded Joseph form P - L(HP) - (HP)^T L^T + L S L^T rewritten for any L
-        # as P - U L^T - L (U^T - S L^T) with U = P H^T: one gemm of rank 2p
-        left, right = self._left, self._right                                  # (s,n,2p), (s,2p,n)
-        left[:, :, :p] = PHt
-        left[:, :, p:] = LT.transpose(0, 2, 1)
-        right[:, :p] = LT
-        np.matmul(Sm, LT, out=right[:, p:])
-        np.subtract(PHt.transpose(0, 2, 1), right[:, p:], out=right[:, p:])   # Delta
-        np.subtract(P, np.matmul(left, right, out=self._buf), out=self._buf)
-        np.add(self._buf, self._buf.transpose(0, 2, 1), out=P)                 # symmetrise
-        P *= 0.5
+            self._adapt(e, self._HPH.transpose(1, 0, 2), mask, e_raw)
+        self.last_innovation = e
+        M = self._M                                                             # S = HPH^T + R
+        if self.structure == "diagonal":
+            np.copyto(M, self._HPH.transpose(0, 2, 1))
+            self._Mdiag += np.diagonal(self.R, axis1=1, axis2=2).T
+        else:
+            np.add(self._HPH.transpose(0, 2, 1), self.R.transpose(1, 2, 0), out=M)
+        if not full:
+            mT = mask.T
+            M[...] = np.where(mT[:, None, :] & mT[None, :, :], M, 0.0)
+            self._Mdiag[...] = np.where(mT, self._Mdiag, 1.0)
+            UT *= mT[:, :, None]
+        self._sweep()                                                           # M = -S^-1
+        np.multiply(M.transpose(2, 0, 1), -0.5, out=self._Si2)                 # S^-1 / 2
+        # L^T / 2 = S^-1 U^T / 2 (eq 91); its last column stays 0
+        np.matmul(self._Si2, UT[:, :, :n].transpose(1, 0, 2),
+                  out=R3[p:2 * p, :, :n].transpose(1, 0, 2))
+        R3[2 * p:] = UT
+        np.multiply(e.T, -2.0, out=R3[2 * p:, :, n])
+        # eqs (93)-(94): B -= [U, L/2] [L^T/2, 0; U^T, -2 eps]
+        np.matmul(R3[:2 * p, :, :n].transpose(1, 2, 0), R3[p:].transpose(1, 0, 2),
+                  out=C.transpose(1, 0, 2))
+        B -= C
         self.k += 1
         return self.x
+
+    def _sweep(self):
+        """M (p, p, S) <- -M^-1 by the symmetric sweep over all pivots, vectorised over S."""
+        M, tmp, r, d = self._M, self._tmp, self._row, self._piv
+        for k in range(self._p):
+            np.divide(1.0, M[k, k], out=d)
+            np.multiply(M[k], d, out=r)
+            np.multiply(M[k][:, None, :], r[None], out=tmp)
+            M -= tmp
+            M[k] = r
+            M[:, k] = r
+            np.negative(d, out=M[k, k])
+
+    def _adapt_diagonal(self, e, e_raw):
+        """Eqs (87)-(88) and the guard, diagonal structure, no missing channel (the same
+        operations as :meth:`SageHusaEngine._adapt`, in place)."""
+        b, k = self.b, self.k
+        d = (1.0 - b) / (1.0 - b ** (k + 1))                       # d_k (after eq 88)
+        if np.ndim(d):
+            d = np.asarray(d)[:, None]
+        p = self._p
+        Rd = as_strided(self.R, shape=(self.n_seeds, p), strides=(p * p * 8, (p + 1) * 8))
+        t1 = self._t1
+        np.multiply(e, e, out=t1)
+        t1 -= self._hdiag
+        t1 *= d
+        Rd *= 1 - d
+        Rd += t1                                                   # eq (88)
+        low = Rd < self._floor2
+        if low.any():                                              # guard
+            self.guard_count += low
+            self.guard_events += low.any(axis=1)
+            np.maximum(Rd, self._floor2, out=Rd)
+        if self.estimate_mean:                                     # eq (87)
+            self.r = (1 - d) * self.r + d * e_raw
 
     def info(self) -> dict[str, Any]:
         out = super().info()
         out["path"] = "fast"
         return out
+
+
+#: largest m n k of one gemm call: OpenBLAS runs a gemm with m n k <= 65536 x 4 (its default
+#: GEMM_MULTITHREAD_THRESHOLD) on one thread. A threaded gemm of this size gains little and
+#: on a loaded machine waits for a descheduled thread: measured with two busy processes on
+#: two cores, Phi @ B for 100 seeds took 3-35 ms as one threaded call, 50 us as 5 blocks.
+GEMM_BLOCK_MNK = 65536 * 4
+
+
+def _blocks(total: int, mnk_per_unit: int) -> list[slice]:
+    """Split range(total) into equal slices of at most GEMM_BLOCK_MNK / mnk_per_unit."""
+    size = max(1, GEMM_BLOCK_MNK // mnk_per_unit)
+    nb = -(-total // size)
+    size = -(-total // nb)
+    return [slice(i, min(i + size, total)) for i in range(0, total, size)]
+
+
+def _gemm_beta_works() -> bool:
+    """True if scipy's dgemm updates c = B.T in place (overwrite_c on a Fortran view)."""
+    a = np.asfortranarray(np.eye(2))
+    b = np.arange(6.0).reshape(3, 2)
+    c = np.ones((3, 2))
+    out = _dgemm(1.0, a, b.T, beta=1.0, c=c.T, overwrite_c=1)
+    return np.shares_memory(out, c) and np.array_equal(c, b + 1.0)
 
 
 @dataclass(frozen=True)
