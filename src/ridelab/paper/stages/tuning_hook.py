@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
+import warnings
 
 from ...controllers.l2 import PAPER_RHO, L2GainDesign
 
@@ -52,7 +53,11 @@ def tuned_design(ctx):
     best = result["best"]
     rho = [float(r) for r in best["rho"]]
     from ...tuning.problem import FITNESS_RTOL
-    ctrl = L2GainDesign(weights=rho, weighting="quadratic", rtol=FITNESS_RTOL).design(ctx.plant)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        ctrl = L2GainDesign(weights=rho, weighting="quadratic",
+                            rtol=FITNESS_RTOL).design(ctx.plant)
+    design_warnings = [str(w.message) for w in caught]
     hist = result["history"]
     history = {"generation": [h["generation"] for h in hist],
                "best": [h["best_penalised"] for h in hist],
@@ -63,6 +68,7 @@ def tuned_design(ctx):
              f"{result['n_evaluations']} evaluations, {result['timing']['total_s']:.1f} s): "
              f"rho = {[float(f'{r:.4g}') for r in rho]}, fitness {best['fitness']:.4g}, "
              f"feasible (eq 58 and budget): {best['feasible']}; failed designs "
-             f"{result['failure_counts']}")
+             f"{result['failure_counts']}"
+             + ("; design warnings: " + " | ".join(design_warnings) if design_warnings else ""))
     return ctrl, label, {"rho": rho, "history": history, "ga_run": True,
                          "feasible": bool(best["feasible"]), "fitness": best["fitness"]}
