@@ -6,7 +6,9 @@ paper_inferred sensor grade). The ridelab KF keeps one covariance for all seeds 
 depend on the data) and freezes the gain once converged; the AKF has one covariance per seed
 (batched numpy; ``akf`` is the default fast engine, ``akf_reference`` the reference engine,
 and the largest relative difference of their estimates is reported). filterpy is timed on ``filterpy_steps`` steps of one seed and its cost per
-filter step is compared with ridelab's cost per (seed x step).
+filter step is compared with ridelab's cost per (seed x step). Every timing is the median of
+``REPEATS`` runs made in the same process (filterpy's too), so a speed-up is a ratio of
+medians measured under the same machine load.
 
 Targets: >= 10x filterpy per filter step (each filter), AKF 10,000 x 100 within 5 s.
 """
@@ -19,6 +21,7 @@ import numpy as np
 
 TARGET_SPEEDUP = 10.0
 TARGET_AKF_S = 5.0
+REPEATS = 3
 
 
 def main(quick: bool = False) -> dict:
@@ -40,11 +43,15 @@ def main(quick: bool = False) -> dict:
     xs = {}
     for name, f in (("kf", KalmanFilter()), ("akf", SageHusaFilter()),
                     ("akf_reference", SageHusaFilter(path="reference"))):
-        t0 = time.perf_counter()
-        res = f.run(model, Z)
-        dt = time.perf_counter() - t0
-        assert np.all(np.isfinite(res.x_post))
-        out[name] = {"seconds": dt, "us_per_filter_step": dt / (n_steps * n_seeds) * 1e6}
+        times = []
+        for _ in range(REPEATS):
+            t0 = time.perf_counter()
+            res = f.run(model, Z)
+            times.append(time.perf_counter() - t0)
+            assert np.all(np.isfinite(res.x_post))
+        dt = float(np.median(times))
+        out[name] = {"seconds": dt, "seconds_all": times,
+                     "us_per_filter_step": dt / (n_steps * n_seeds) * 1e6}
         if name.startswith("akf"):
             xs[name] = res.x_post
         del res
@@ -54,17 +61,21 @@ def main(quick: bool = False) -> dict:
         (np.abs(xs["akf"] - xs["akf_reference"]).max(axis=(0, 1)) / scale).max())
     del xs
     from filterpy.kalman import KalmanFilter as FPKalman
-    kf = FPKalman(dim_x=model.n_states, dim_z=model.n_measurements)
-    kf.F, kf.H, kf.Q, kf.R = model.Phi.copy(), model.H.copy(), model.Qd.copy(), model.R.copy()
-    kf.x, kf.P = np.zeros((model.n_states, 1)), model.P0.copy()
     z = Z[0, :fp_steps]
-    t0 = time.perf_counter()
-    for k in range(fp_steps):
-        if k:
-            kf.predict()
-        kf.update(z[k].reshape(-1, 1))
-    dt = time.perf_counter() - t0
-    out["filterpy"] = {"seconds": dt, "steps": fp_steps, "us_per_filter_step": dt / fp_steps * 1e6}
+    times = []
+    for _ in range(REPEATS):
+        kf = FPKalman(dim_x=model.n_states, dim_z=model.n_measurements)
+        kf.F, kf.H, kf.Q, kf.R = model.Phi.copy(), model.H.copy(), model.Qd.copy(), model.R.copy()
+        kf.x, kf.P = np.zeros((model.n_states, 1)), model.P0.copy()
+        t0 = time.perf_counter()
+        for k in range(fp_steps):
+            if k:
+                kf.predict()
+            kf.update(z[k].reshape(-1, 1))
+        times.append(time.perf_counter() - t0)
+    dt = float(np.median(times))
+    out["filterpy"] = {"seconds": dt, "seconds_all": times, "steps": fp_steps,
+                       "us_per_filter_step": dt / fp_steps * 1e6}
     for name in ("kf", "akf", "akf_reference"):
         out[name]["speedup_vs_filterpy"] = (out["filterpy"]["us_per_filter_step"]
                                             / out[name]["us_per_filter_step"])
@@ -72,15 +83,17 @@ def main(quick: bool = False) -> dict:
                       "kf_speedup_met": out["kf"]["speedup_vs_filterpy"] >= TARGET_SPEEDUP,
                       "akf_speedup_met": out["akf"]["speedup_vs_filterpy"] >= TARGET_SPEEDUP,
                       "akf_time_met": (not quick) and out["akf"]["seconds"] <= TARGET_AKF_S}
-    print(f"estimation benchmark: {n_steps} steps x {n_seeds} seeds (22 states, 6 measurements)")
-    print(f"{'filter':<14}{'total [s]':>12}{'us/filter step':>16}{'vs filterpy':>13}")
+    print(f"estimation benchmark: {n_steps} steps x {n_seeds} seeds (22 states, 6 measurements),"
+          f" median of {REPEATS} runs")
+    print(f"{'filter':<14}{'total [s]':>12}{'us/filter step':>16}{'vs filterpy':>13}   all runs [s]")
     for name in ("kf", "akf", "akf_reference"):
         r = out[name]
         print(f"{name:<14}{r['seconds']:>12.3f}{r['us_per_filter_step']:>16.3f}"
-              f"{r['speedup_vs_filterpy']:>12.1f}x")
+              f"{r['speedup_vs_filterpy']:>12.1f}x   "
+              + " ".join(f"{t:.3f}" for t in r["seconds_all"]))
     r = out["filterpy"]
     print(f"{'filterpy':<14}{r['seconds']:>12.3f}{r['us_per_filter_step']:>16.3f}"
-          f"   ({r['steps']} steps, 1 seed)")
+          f"   ({r['steps']} steps, 1 seed)  " + " ".join(f"{t:.3f}" for t in r["seconds_all"]))
     print(f"AKF fast path vs reference engine: max relative difference of the estimates "
           f"{out['akf']['max_rel_diff_vs_reference']:.2e}")
     print(f"targets: >= {TARGET_SPEEDUP:g}x filterpy; AKF <= {TARGET_AKF_S:g} s: {out['targets']}")

@@ -154,35 +154,56 @@ class FastSageHusaEngine(SageHusaEngine):
         B = np.zeros((n, S, m))
         B[:, :, :n] = self._pending.pop("P").transpose(1, 0, 2)
         B[:, :, n] = self._pending.pop("x").T
-        self.B = B
-        self._C = np.empty_like(B)
-        PhiTe = np.zeros((m, m))
+        self.B = B                                         # never rebound: views below
+        C = self._C = np.empty_like(B)
+        PhiTe = np.zeros((m, m))                           # blockdiag(Phi^T, 1)
         PhiTe[:n, :n] = self.PhiT
         PhiTe[n, n] = 1.0
         self._PhiTe = PhiTe
-        self._Phie_F = np.asfortranarray(PhiTe.T)          # Phi_e for the Fortran-order gemm
+        self._Phie_F = np.asfortranarray(PhiTe.T)          # blockdiag(Phi, 1), Fortran order
         self._HTe = np.zeros((m, p))
         self._HTe[:n] = self.HT
         self._Qe = np.zeros((n, 1, m))
         self._Qe[:, 0, :n] = self.Q
-        self._R3 = np.zeros((3 * p, S, m))                 # [U^T; L^T/2; U^T], see above
-        self._HPH = np.empty((p, S, p))                    # [a, s, b] = (H P_s H^T)[a, b]
-        self._M = np.empty((p, p, S))                      # S_s, then -S_s^-1
+        R3 = self._R3 = np.zeros((3 * p, S, m))            # [U^T; L^T/2; U^T], see above
+        HPH = self._HPH = np.empty((p, S, p))              # [a, s, b] = (H P_s H^T)[a, b]
+        M = self._M = np.empty((p, p, S))                  # S_s, then -S_s^-1
         self._tmp = np.empty((p, p, S))
         self._row = np.empty((p, S))
         self._piv = np.empty(S)
         self._Si2 = np.empty((S, p, p))
         self._t1 = np.empty((S, p))
         it = B.itemsize
-        self._Mdiag = as_strided(self._M, shape=(p, S), strides=((p + 1) * S * it, it))
-        self._hdiag = as_strided(self._HPH, shape=(S, p), strides=(p * it, (S * p + 1) * it))
+        self._Mdiag = as_strided(M, shape=(p, S), strides=((p + 1) * S * it, it))
+        self._hdiag = as_strided(HPH, shape=(S, p), strides=(p * it, (S * p + 1) * it))
+        self._R_seen = None
         self._floor2 = self.floor * self.scale ** 2
         self._gemm_beta = _gemm_beta_works()
-        # gemm blocks small enough for OpenBLAS to run each on one thread (see _blocks)
-        self._cols_phi = _blocks(S * m, n * n)          # Phi @ B, columns of (n, S m)
-        self._rows_phi = _blocks(n * S, m * m)          # (.) @ Phi_e^T, rows of (n S, m)
-        self._cols_h = _blocks(S * m, p * n)            # H @ B
-        self._rows_h = _blocks(p * S, m * p)            # U^T @ H^T
+        # gemm blocks small enough for OpenBLAS to run each on one thread (GEMM_BLOCK_MNK);
+        # all views are made once (a numpy view costs ~0.3 us, ~40 of them per step)
+        B2, C2 = B.reshape(n, -1), C.reshape(n, -1)
+        self._v_phi = [(B2[:, c], C2[:, c]) for c in _blocks(S * m, n * n)]
+        B2, C2 = B.reshape(n * S, -1), C.reshape(n * S, -1)
+        rows = _blocks(n * S, m * m)
+        self._v_phit = ([(C2[r].T, B2[r].T) for r in rows] if self._gemm_beta
+                        else [(C2[r], B2[r]) for r in rows])
+        UT = R3[:p]
+        B2, U2 = B.reshape(n, -1), UT.reshape(p, -1)
+        self._v_h = [(B2[:, c], U2[:, c]) for c in _blocks(S * m, p * n)]
+        U2, H2 = UT.reshape(p * S, -1), HPH.reshape(p * S, p)
+        self._v_hh = [(U2[r], H2[r]) for r in _blocks(p * S, m * p)]
+        self._UT = UT
+        self._zp = UT[:, :, n].T                           # H xhat[k|k-1], (S, p)
+        self._HPH_S = HPH.transpose(1, 0, 2)               # (S, p, p)
+        self._HPH_M = HPH.transpose(0, 2, 1)               # (p, p, S)
+        self._UTs = UT[:, :, :n].transpose(1, 0, 2)        # U_s^T, (S, p, n)
+        self._LT2 = R3[p:2 * p, :, :n].transpose(1, 0, 2)  # L_s^T / 2, (S, p, n)
+        self._U3, self._e3 = R3[2 * p:], R3[2 * p:, :, n]
+        self._left = R3[:2 * p, :, :n].transpose(1, 2, 0)  # [U, L/2], (S, n, 2p)
+        self._right = R3[p:].transpose(1, 0, 2)            # [L^T/2, 0; U^T, -2 e], (S, 2p, n+1)
+        self._Ct = C.transpose(1, 0, 2)
+        self._MS = M.transpose(2, 0, 1)
+        self._sw = [(M[k, k], M[k], M[k][:, None, :], M[:, k]) for k in range(p)]
 
     # -- P and x live in B -------------------------------------------------------------------
     def _get(self, name):
@@ -207,36 +228,45 @@ class FastSageHusaEngine(SageHusaEngine):
     P = property(lambda self: self._get("P"), lambda self, v: self._set("P", v))
     x = property(lambda self: self._get("x"), lambda self, v: self._set("x", v))
 
+    def _Rdiag(self):
+        """Writable (S, p) view of the diagonal of R (remade if R was rebound)."""
+        if self.R is not self._R_seen:
+            p = self._p
+            self._R_seen = self.R
+            self._Rd = as_strided(self.R, shape=(self.n_seeds, p),
+                                  strides=(p * p * self.R.itemsize, (p + 1) * self.R.itemsize))
+        return self._Rd
+
     # -- one step ------------------------------------------------------------------------------
     def step(self, z: np.ndarray, u_prev: np.ndarray | None = None) -> np.ndarray:
         S, n, p = self.n_seeds, self._n, self._p
         z = np.asarray(z, float).reshape(S, p)
-        B, C, R3 = self.B, self._C, self._R3
+        B = self.B
+        matmul = np.matmul
         if not self.first:
-            # eqs (83), (89): [Phi P Phi^T + Qd, Phi xhat] for all seeds, two gemms
-            B2, C2 = B.reshape(n, -1), C.reshape(n, -1)
-            for c in self._cols_phi:
-                np.matmul(self.Phi, B2[:, c], out=C2[:, c])
-            B2, C2 = B.reshape(n * S, -1), C.reshape(n * S, -1)
+            # eqs (83), (89): [Phi P Phi^T + Qd, Phi xhat] for all seeds
+            Phi = self.Phi
+            for b, c in self._v_phi:
+                matmul(Phi, b, out=c)
             if self._gemm_beta:
                 np.copyto(B, self._Qe)
-                for r in self._rows_phi:
-                    _dgemm(1.0, self._Phie_F, C2[r].T, beta=1.0, c=B2[r].T, overwrite_c=1)
+                Phie = self._Phie_F
+                for c, b in self._v_phit:
+                    _dgemm(1.0, Phie, c, beta=1.0, c=b, overwrite_c=1)
             else:
-                for r in self._rows_phi:
-                    np.matmul(C2[r], self._PhiTe, out=B2[r])
+                for c, b in self._v_phit:
+                    matmul(c, self._PhiTe, out=b)
                 B += self._Qe
             if u_prev is not None and self.GuT.shape[0]:
                 B[:, :, n] += (u_prev @ self.GuT).T
         self.first = False
-        UT = R3[:p]
-        B2, U2 = B.reshape(n, -1), UT.reshape(p, -1)
-        for c in self._cols_h:
-            np.matmul(self.H, B2[:, c], out=U2[:, c])                   # [H P_s, H xhat_s]
-        U2, HPH2 = UT.reshape(p * S, -1), self._HPH.reshape(p * S, p)
-        for r in self._rows_h:
-            np.matmul(U2[r], self._HTe, out=HPH2[r])                    # H P_s H^T
-        zp = UT[:, :, n].T
+        H = self.H
+        for b, u in self._v_h:
+            matmul(H, b, out=u)                                 # [H P_s, H xhat_s]
+        HTe = self._HTe
+        for u, h in self._v_hh:
+            matmul(u, HTe, out=h)                               # H P_s H^T
+        zp = self._zp
         if u_prev is not None and self.DuT.shape[0]:
             zp = zp + u_prev @ self.DuT
         mask = np.isfinite(z)
@@ -248,7 +278,7 @@ class FastSageHusaEngine(SageHusaEngine):
             e = np.where(mask, z - zp, 0.0)
         e_raw = e
         if self.estimate_mean:
-            e = np.where(mask, e - self.r, 0.0)                                 # eq (92)
+            e = np.where(mask, e - self.r, 0.0)                 # eq (92)
         if self.gate is not None:
             Sd = self._hdiag + np.diagonal(self.R, axis1=1, axis2=2)
             rej = mask & (e * e > self.gate ** 2 * Sd)
@@ -257,69 +287,67 @@ class FastSageHusaEngine(SageHusaEngine):
                 mask = mask & ~rej
                 full = False
                 e = np.where(mask, e, 0.0)
-        if full and self.structure == "diagonal":
-            self._adapt_diagonal(e, e_raw)                                      # eqs (87)-(88)
+        diagonal = self.structure == "diagonal"
+        if full and diagonal:
+            self._adapt_diagonal(e, e_raw)                      # eqs (87)-(88)
         else:
-            self._adapt(e, self._HPH.transpose(1, 0, 2), mask, e_raw)
+            self._adapt(e, self._HPH_S, mask, e_raw)
         self.last_innovation = e
-        M = self._M                                                             # S = HPH^T + R
-        if self.structure == "diagonal":
-            np.copyto(M, self._HPH.transpose(0, 2, 1))
-            self._Mdiag += np.diagonal(self.R, axis1=1, axis2=2).T
+        M = self._M                                             # S = H P H^T + R
+        if diagonal:
+            np.copyto(M, self._HPH_M)
+            self._Mdiag += self._Rdiag().T
         else:
-            np.add(self._HPH.transpose(0, 2, 1), self.R.transpose(1, 2, 0), out=M)
+            np.add(self._HPH_M, self.R.transpose(1, 2, 0), out=M)
         if not full:
             mT = mask.T
             M[...] = np.where(mT[:, None, :] & mT[None, :, :], M, 0.0)
             self._Mdiag[...] = np.where(mT, self._Mdiag, 1.0)
-            UT *= mT[:, :, None]
-        self._sweep()                                                           # M = -S^-1
-        np.multiply(M.transpose(2, 0, 1), -0.5, out=self._Si2)                 # S^-1 / 2
-        # L^T / 2 = S^-1 U^T / 2 (eq 91); its last column stays 0
-        np.matmul(self._Si2, UT[:, :, :n].transpose(1, 0, 2),
-                  out=R3[p:2 * p, :, :n].transpose(1, 0, 2))
-        R3[2 * p:] = UT
-        np.multiply(e.T, -2.0, out=R3[2 * p:, :, n])
+            self._UT *= mT[:, :, None]
+        self._sweep()                                           # M = -S^-1
+        np.multiply(self._MS, -0.5, out=self._Si2)              # S^-1 / 2
+        matmul(self._Si2, self._UTs, out=self._LT2)             # L^T / 2 (eq 91), last column 0
+        np.copyto(self._U3, self._UT)
+        np.multiply(e.T, -2.0, out=self._e3)
         # eqs (93)-(94): B -= [U, L/2] [L^T/2, 0; U^T, -2 eps]
-        np.matmul(R3[:2 * p, :, :n].transpose(1, 2, 0), R3[p:].transpose(1, 0, 2),
-                  out=C.transpose(1, 0, 2))
-        B -= C
+        matmul(self._left, self._right, out=self._Ct)
+        B -= self._C
         self.k += 1
-        return self.x
+        return np.ascontiguousarray(B[:, :, n].T)
 
     def _sweep(self):
         """M (p, p, S) <- -M^-1 by the symmetric sweep over all pivots, vectorised over S."""
-        M, tmp, r, d = self._M, self._tmp, self._row, self._piv
-        for k in range(self._p):
-            np.divide(1.0, M[k, k], out=d)
-            np.multiply(M[k], d, out=r)
-            np.multiply(M[k][:, None, :], r[None], out=tmp)
+        tmp, r, d = self._tmp, self._row, self._piv
+        M = self._M
+        multiply, copyto = np.multiply, np.copyto
+        for Mkk, Mk, Mk3, Mck in self._sw:
+            np.divide(1.0, Mkk, out=d)
+            multiply(Mk, d, out=r)
+            multiply(Mk3, r, out=tmp)
             M -= tmp
-            M[k] = r
-            M[:, k] = r
-            np.negative(d, out=M[k, k])
+            copyto(Mk, r)
+            copyto(Mck, r)
+            np.negative(d, out=Mkk)
 
     def _adapt_diagonal(self, e, e_raw):
         """Eqs (87)-(88) and the guard, diagonal structure, no missing channel (the same
         operations as :meth:`SageHusaEngine._adapt`, in place)."""
         b, k = self.b, self.k
-        d = (1.0 - b) / (1.0 - b ** (k + 1))                       # d_k (after eq 88)
-        if np.ndim(d):
+        d = (1.0 - b) / (1.0 - b ** (k + 1))                   # d_k (after eq 88)
+        if not isinstance(d, float):
             d = np.asarray(d)[:, None]
-        p = self._p
-        Rd = as_strided(self.R, shape=(self.n_seeds, p), strides=(p * p * 8, (p + 1) * 8))
-        t1 = self._t1
+        Rd, t1 = self._Rdiag(), self._t1
         np.multiply(e, e, out=t1)
         t1 -= self._hdiag
         t1 *= d
         Rd *= 1 - d
-        Rd += t1                                                   # eq (88)
+        Rd += t1                                               # eq (88)
         low = Rd < self._floor2
-        if low.any():                                              # guard
+        if low.any():                                          # guard
             self.guard_count += low
             self.guard_events += low.any(axis=1)
             np.maximum(Rd, self._floor2, out=Rd)
-        if self.estimate_mean:                                     # eq (87)
+        if self.estimate_mean:                                 # eq (87)
             self.r = (1 - d) * self.r + d * e_raw
 
     def info(self) -> dict[str, Any]:
