@@ -158,3 +158,46 @@ def test_fast_engine_equals_reference_engine(loop, kw):
 def test_bad_path():
     with pytest.raises(ParameterError, match="path"):
         SageHusaFilter(path="modal")
+
+
+def test_fast_engine_equals_reference_with_forces_P_assignment_and_per_seed_b(loop):
+    """The paths the closed-loop comparison above does not take: held forces u[k-1] (the
+    input model: Gamma_u, D_u non-zero; used by ridelab.estimation.control), a covariance
+    assigned after start (``eng.P = ...``, as control.py does) and one forgetting factor per
+    seed (the forgetting-factor search). Same 1e-9 criterion and reason as above."""
+    from ridelab.estimation import input_model
+    from ridelab.estimation.kalman import run_engine
+    plant, ctrl = loop
+    model = input_model(plant, 0.01, "paper_inferred")
+    n_seeds, n_steps = 3, 400
+    rng = np.random.default_rng(7)
+    U = rng.standard_normal((n_seeds, n_steps, len(model.control_inputs))) * 100.0     # [N]
+    X = np.zeros((n_seeds, model.n_states))
+    Z = np.empty((n_seeds, n_steps, model.n_measurements))
+    for k in range(n_steps):           # noise-free truth driven by the forces, U[:, k] = u[k-1]
+        if k:
+            X = X @ model.Phi.T + U[:, k] @ model.Gamma_u.T
+        Z[:, k] = X @ model.H.T + U[:, k] @ model.D_u.T
+    Z += rng.standard_normal(Z.shape) * np.sqrt(np.diag(model.R))
+    P_start = 2.0 * model.P0
+    bs = np.array([0.95, 0.98, 0.99])
+    res = {}
+    for path in ("fast", "reference"):
+        eng = SageHusaFilter(path=path).start(model, n_seeds, forgetting_per_seed=bs)
+        eng.P = np.broadcast_to(P_start, (n_seeds,) + model.P0.shape).copy()
+        np.testing.assert_array_equal(eng.P, np.broadcast_to(P_start, eng.P.shape))
+        res[path] = run_engine(eng, Z, U, keep_R=True)
+    assert not np.allclose(res["fast"].x_post[0], res["fast"].x_post[2])   # b per seed acts
+    ref = res["reference"].x_post
+    scale = np.abs(ref).max(axis=(0, 1))
+    assert (np.abs(res["fast"].x_post - ref).max(axis=(0, 1)) / scale).max() < 1e-9
+    np.testing.assert_allclose(res["fast"].R_trace, res["reference"].R_trace, rtol=1e-9)
+
+
+def test_gemm_blocks_cover_the_range_within_the_single_thread_size():
+    from ridelab.estimation.adaptive import GEMM_BLOCK_MNK, _blocks
+    for total, mnk in ((2300, 22 * 22), (2200, 23 * 23), (600, 23 * 6), (23, 484), (5, 10 ** 7)):
+        b = _blocks(total, mnk)
+        assert b[0].start == 0 and b[-1].stop == total
+        assert all(x.stop == y.start for x, y in zip(b, b[1:]))
+        assert all((s.stop - s.start) * mnk <= GEMM_BLOCK_MNK for s in b) or len(b) == total
