@@ -201,3 +201,21 @@ def test_gemm_blocks_cover_the_range_within_the_single_thread_size():
         assert b[0].start == 0 and b[-1].stop == total
         assert all(x.stop == y.start for x, y in zip(b, b[1:]))
         assert all((s.stop - s.start) * mnk <= GEMM_BLOCK_MNK for s in b) or len(b) == total
+
+
+def test_fast_engine_without_scipy_gemm_beta_equals_reference(loop, monkeypatch):
+    """The fallback prediction (numpy matmul, then + Qd) taken when scipy's dgemm cannot
+    update in place: same estimates as the reference engine (1e-9, as above)."""
+    import ridelab.estimation.adaptive as adaptive
+    plant, ctrl = loop
+    model = closed_loop_model(plant, ctrl, 0.01, "paper_inferred")
+    rng = np.random.default_rng(3)
+    Z = rng.standard_normal((2, 300, model.n_measurements)) * np.sqrt(np.diag(model.R))
+    monkeypatch.setattr(adaptive, "_gemm_beta_works", lambda: False)
+    eng = SageHusaFilter().start(model, 2)
+    assert not eng._gemm_beta
+    from ridelab.estimation.kalman import run_engine
+    fast = run_engine(eng, Z)
+    ref = SageHusaFilter(path="reference").run(model, Z)
+    scale = np.abs(ref.x_post).max(axis=(0, 1))
+    assert (np.abs(fast.x_post - ref.x_post).max(axis=(0, 1)) / scale).max() < 1e-9
