@@ -5,8 +5,9 @@ Model: the paper's closed loop (L2 full-state feedback, 22 states, 6 measurement
 paper_inferred sensor grade). The ridelab KF keeps one covariance for all seeds (it does not
 depend on the data) and freezes the gain once converged; the AKF has one covariance per seed
 (batched numpy; ``akf`` is the default fast engine, ``akf_reference`` the reference engine,
-and the largest relative difference of their estimates is reported). filterpy is timed on ``filterpy_steps`` steps of one seed and its cost per
-filter step is compared with ridelab's cost per (seed x step). Every timing is the median of
+and the largest relative difference of their estimates is reported). filterpy is timed on
+``filterpy_steps`` steps of one seed and its cost per filter step is compared with ridelab's
+cost per (seed x step). Every timing is the median of
 ``REPEATS`` runs made in the same process (filterpy's too), so a speed-up is a ratio of
 medians measured under the same machine load.
 
@@ -85,7 +86,8 @@ def main(quick: bool = False) -> dict:
                       "akf_time_met": (not quick) and out["akf"]["seconds"] <= TARGET_AKF_S}
     print(f"estimation benchmark: {n_steps} steps x {n_seeds} seeds (22 states, 6 measurements),"
           f" median of {REPEATS} runs")
-    print(f"{'filter':<14}{'total [s]':>12}{'us/filter step':>16}{'vs filterpy':>13}   all runs [s]")
+    print(f"{'filter':<14}{'total [s]':>12}{'us/filter step':>16}{'vs filterpy':>13}"
+          "   all runs [s]")
     for name in ("kf", "akf", "akf_reference"):
         r = out[name]
         print(f"{name:<14}{r['seconds']:>12.3f}{r['us_per_filter_step']:>16.3f}"
