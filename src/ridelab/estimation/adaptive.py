@@ -125,7 +125,8 @@ class FastSageHusaEngine(SageHusaEngine):
       and ``(.) @ blockdiag(Phi^T, 1)`` as (n S) x (n+1) @ (n+1) x (n+1) with Qd accumulated
       by the gemm (beta = 1): [Phi P Phi^T + Qd, Phi xhat];
     * ``H @ B`` is one gemm giving [H P_s, H xhat_s] (U^T and the predicted measurement),
-      and H P H^T one more;
+      and H P H^T one more; every gemm is issued in blocks of at most GEMM_BLOCK_MNK so that
+      OpenBLAS runs it on the calling thread (robust on a shared machine, see there);
     * S_s^-1 (6 x 6, eq 91) for all seeds at once by a symmetric sweep (Gauss-Jordan for
       symmetric positive definite matrices) vectorised over the seeds (no per-matrix LAPACK
       call; S is positive definite, no pivoting is needed);
