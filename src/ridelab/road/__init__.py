@@ -20,3 +20,8 @@ __all__ += ["RoadProfile", "CosineBump", "CosinePothole", "SineProfile", "Profil
             "profile_from_samples", "example_profile_path", "ACCEPTED_COLUMNS",
             "OUTSIDE_MODES", "ROAD_ELEVATION_INPUTS", "RoadResponse",
             "deterministic_road_response", "road_input_plant"]
+
+# Random road at both wheels (exact OU sampling, exact or Padé rear delay).
+from .random_road import RandomRoad, random_road, road_system
+
+__all__ += ["RandomRoad", "random_road", "road_system"]
