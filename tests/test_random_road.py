@@ -68,7 +68,8 @@ def test_reproducible_by_seed(params):
     b = random_road(params.road, wb, duration_s=5.0, seeds=[8])
     # same stream per seed; the matrix library may round a row differently for another batch
     # shape (Padé route), hence 1e-12 rather than bit equality
-    np.testing.assert_allclose(a.front_m[1], b.front_m[0], rtol=1e-12)
+    np.testing.assert_allclose(a.front_m[1], b.front_m[0], rtol=1e-12,
+                               atol=1e-12 * a.meta["stationary_std_m"])
     assert list(a.to_pandas().columns) == ["seed", "time_s", "front_m", "rear_m"]
 
 
