@@ -29,7 +29,6 @@ def main(quick: bool = False) -> dict:
     from ridelab.controllers.l2 import L2GainDesign
     from ridelab.estimation import (KalmanFilter, SageHusaFilter, closed_loop_model,
                                     simulate_truth)
-    from ridelab.estimation.kalman import _check_z
     from ridelab.models import driver_seat_half_car
     from ridelab.params import paper_parameters
 

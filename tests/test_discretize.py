@@ -13,7 +13,7 @@ import pytest
 import scipy.linalg as sla
 from scipy.integrate import solve_ivp
 
-from ridelab import Passive, driver_seat_half_car, half_car, paper_parameters, state_covariance
+from ridelab import Passive, half_car, state_covariance
 from ridelab.errors import ParameterError
 from ridelab.simulation import covariance_factor, discretize, van_loan_covariance
 

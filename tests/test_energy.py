@@ -17,7 +17,6 @@ from ridelab.energy import (MultiLinkGeometry, derive_force_constant, drive_curr
                             sprung_mass_kg, stationary_power, sws_rate_row)
 from ridelab.energy.power import force_row
 from ridelab.errors import DataError, ModelStructureError, ParameterError
-from ridelab.models import driver_seat_half_car
 from ridelab.models import signals as S
 
 #: Statistical tolerance of the simulation checks, in standard errors across seeds.

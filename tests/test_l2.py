@@ -13,7 +13,7 @@ from ridelab import ModelStructureError, ParameterError, SolverError
 from ridelab.controllers.hinf_lmi import hinf_state_feedback_lmi
 from ridelab.controllers.hinf_riccati import (check_state_feedback_structure,
                                               hinf_central_gain, hinf_gamma_riccati)
-from ridelab.controllers.l2 import (PAPER_GAMMA_MIN, PAPER_RHO, FastPoleWarning, L2GainDesign,
+from ridelab.controllers.l2 import (PAPER_GAMMA_MIN, FastPoleWarning, L2GainDesign,
                                     gain_in_paper_layout)
 from ridelab.controllers.verify import hinf_norm, verify_state_feedback
 from ridelab.models import driver_seat_half_car, paper_form

@@ -98,7 +98,6 @@ def test_actuator_forces_are_internal(params):
     step of u changes no acceleration of the centre of mass of the whole vehicle."""
     from ridelab.models import mechanics
     mech = mechanics(params)
-    masses = np.diag(mech.M).copy()
     heave = np.array([1, 1, 1, 1, 1, 1, 1, 1, 0.0])    # d(vertical position of each mass)/dq
     for j in range(2):
         assert abs(heave @ mech.Bu[:, j]) < 1e-12

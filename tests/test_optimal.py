@@ -13,7 +13,7 @@ from ridelab.tuning import commands
 from ridelab.tuning.ga import GAConfig, run_ga
 from ridelab.tuning.optimal import (ALLOWED_SIGNALS, GROUPS, OptimalDesign, expand_signals,
                                     parse_constraints, scaled_problem, solve_minimax,
-                                    verify_by_sdp, weighted_lqr)
+                                    weighted_lqr)
 from ridelab.tuning.problem import FITNESS_INDICES, TuningProblem, evaluate_candidate
 
 FEASIBLE_RHO = [1.0, 1.7542742022809363, 1.9777347180580194, 1.0000284854901713,

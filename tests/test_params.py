@@ -6,7 +6,7 @@ import math
 import pytest
 
 from ridelab.errors import ParameterError
-from ridelab.params import (HalfCar, Motor, Parameters, Road, SeatDriver, dumps_parameters,
+from ridelab.params import (Motor, Parameters, Road, dumps_parameters,
                             load_parameters, loads_parameters, paper_parameters, preset,
                             save_parameters)
 

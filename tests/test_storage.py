@@ -1,6 +1,5 @@
 """Controller storage: JSON round trip and clear errors for bad files."""
 
-import json
 
 import numpy as np
 import pytest
@@ -9,7 +8,6 @@ from ridelab.analysis import stationary_rms
 from ridelab.controllers import (L2GainDesign, LQGDesign, Passive, load_controller,
                                  save_controller)
 from ridelab.errors import DataError
-from ridelab.models import driver_seat_half_car
 
 
 

@@ -10,7 +10,7 @@ P = X_ff + X_rr + e^{AT} X_fr + (e^{AT} X_fr)^T, with A X_ab + X_ab A^T + G_a G_
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from typing import Sequence
 
 import numpy as np
 import scipy.linalg as sla

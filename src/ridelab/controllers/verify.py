@@ -64,7 +64,6 @@ def hinf_norm(A, B, C, D=None, rtol: float = 1e-8, max_iter: int = 60) -> dict[s
             f"the H-inf norm is infinite: the system is not Hurwitz (largest real part "
             f"{poles.real.max():.3g})")
     A, B, C = _balance(A, B, C)
-    n = A.shape[0]
     # initial lower bound: omega = 0, infinity (sigma(D)) and the pole frequencies
     cand = np.unique(np.concatenate([[0.0], np.abs(poles.imag), np.abs(poles)]))
     vals = [sigma_max(A, B, C, D, w) for w in cand]

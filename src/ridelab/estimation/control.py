@@ -77,7 +77,6 @@ def simulate_estimate_feedback(plant, controller: StateFeedback, modes: Sequence
     V = sc.measurements(np.zeros((ns, T, p)), sigma, seeds)       # noise + NaN + spikes
     fmodel = model.with_R(sc.assumed_R(model.R))
     C, D = model.output_rows(list(signals))
-    iy = [model.output_names.index(sname) for sname in S.MEASUREMENTS]
     out: dict[str, Any] = {"scenario": sc.name, "seeds": seeds, "duration_s": duration_s,
                            "burn_in_s": nb * dt_s, "dt_s": dt_s,
                            "sensor_noise": model.meta["sensor_grade"], "modes": {}}

@@ -480,8 +480,9 @@ class OptimalDesign:
         # again (up to REPAIR_TRIES times); the bound of the original problem still holds.
         tight = dict(cons)
         repairs = 0
+        sp_t = sp                          # the problem whose solution res is
         while True:
-            K = sp.gain_from_scaled(res.Ks) if repairs == 0 else sp_t.gain_from_scaled(res.Ks)
+            K = sp_t.gain_from_scaled(res.Ks)
             ctrl = StateFeedback(K, plant.state_names)
             rms = stationary_rms(ctrl.closed_loop(plant), list(ALLOWED_SIGNALS))
             worst = max((rms[n] / b for n, b in cons.items()), default=0.0)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from ...models.signals import CONTROL_INPUTS, TABLE4_INDICES
+from ...models.signals import CONTROL_INPUTS
 from ...tuning import commands
 from ...tuning.optimal import GROUPS
 from ..reference import reference_data, table4

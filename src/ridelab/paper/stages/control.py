@@ -16,7 +16,6 @@ from ...models.signals import CONTROL_INPUTS, TABLE4_INDICES, unit_of
 from ..reference import reference_data, table4
 from ..verdict import entry, not_computed, printed_half_unit
 from .common import PAPER_DT_S, PAPER_DURATION_S, display, pct_reduction, write_csv
-from .context import COLUMN_LABELS
 from .tuning_hook import tuned_design
 
 
@@ -169,15 +168,7 @@ def stage_tuned(ctx, report) -> None:
     """The fourth column: the GA-tuned design (full run) or the paper's rho (--quick)."""
     ctx.need("l2_active", "lqg")
     s = report.section("Table 4, fourth column: tuned L2 design")
-    design = tuned_design(ctx)
-    if design is None:
-        msg = ("the GA-tuned design (tuning issue): `ridelab.tuning` does not provide a "
-               "tuning run this report can call yet; the fourth column is empty "
-               "(hook: ridelab.paper.stages.tuning_hook.tuned_design)")
-        report.not_built.append(msg)
-        s.text("**Not built yet:** " + msg + ".")
-        return
-    ctrl, label, info = design
+    ctrl, label, info = tuned_design(ctx)
     ctx.controllers["tuned"] = ctrl
     ev, se, _ = _column_stats(ctx, "tuned")
     passive = ctx.evaluations["passive"]

@@ -70,10 +70,10 @@ def _points(ctx, report) -> list[str]:
     b = f.get("bound")
     if b:
         pts.append(
-            f"**The paper's active column is beyond linear state feedback (eqs 55-58, Table "
-            f"4).** Holding every vehicle index at or below the paper's active value with the "
-            f"paper's RMS forces is infeasible for every linear full-state feedback on this "
-            f"plant: the least achievable worst ratio is "
+            "**The paper's active column is beyond linear state feedback (eqs 55-58, Table "
+            "4).** Holding every vehicle index at or below the paper's active value with the "
+            "paper's RMS forces is infeasible for every linear full-state feedback on this "
+            "plant: the least achievable worst ratio is "
             + (f"{b['phase1_absolute']:.3f}" if b.get("phase1_absolute") else "above 1")
             + " (Lagrange-duality certificate, `ridelab design optimal`). With vehicle <= "
             f"passive and the paper's forces the driver accelerations cannot go below "

@@ -1,22 +1,16 @@
-"""Tables 5-7 (forgetting-factor search, filter biases) from ``ridelab.estimation``.
+"""Tables 5-7 (forgetting-factor search, filter biases) from ``ridelab.estimation.tables``.
 
-Until the estimation issue provides a report entry point, every number of Tables 5-7 stays in
-``summary.json`` with ``ridelab: null`` and verdict "not computed", and the report says so.
-The hook calls ``ridelab.estimation.tables_for_report(params, quick=..., rng=...)`` when it
-exists; it must return a mapping with
+:func:`_estimation_data` returns a mapping with
 
-* ``"table5"``: {"b": [...], "J": [...], "J_sd": [...] (optional)};
-* ``"table6"``: {signal: {"observed"|"kf"|"akf": {"mean": v, "max": v}}} [SI];
-* ``"table7"``: {signal: {"kf"|"akf": {"mean": v, "max": v}}} [SI];
-* optionally ``"seeds"`` (int) and ``"notes"`` (str).
+* ``"table5"``: {"b": [...], "J": [...], "J_sd": [...]};
+* ``"table6"``: {signal: {"observed"|"kf"|"akf": {"mean": v, "max": v, "mean_sd": s, ...}}} [SI];
+* ``"table7"``: {signal: {"kf"|"akf": {...}}} [SI];
+* ``"seeds"`` (int) and ``"notes"`` (str).
 """
 
 from __future__ import annotations
 
 import math
-
-import importlib
-import importlib.util
 
 import pandas as pd
 
@@ -31,68 +25,41 @@ ESTIMATION_SEED = 2021
 SEEDS = {"quick": 2, "full": 5}
 
 
-def _provider():
-    if importlib.util.find_spec("ridelab.estimation") is None:
-        return None
-    try:
-        mod = importlib.import_module("ridelab.estimation")
-    except ImportError:
-        return None
-    if hasattr(mod, "tables_for_report"):
-        return mod.tables_for_report
-    try:
-        tables = importlib.import_module("ridelab.estimation.tables")
-    except ImportError:
-        return None
-    if all(hasattr(tables, f) for f in ("forgetting_search", "table6", "table7")):
-        return _from_tables(tables)
-    return None
+def _estimation_data(params, quick, rng):
+    """Tables 5-7 on the closed loop of the L2 design at the paper's rho (see the module
+    docstring for the mapping returned)."""
+    from ...estimation import tables
+    from ...controllers.l2 import PAPER_RHO, L2GainDesign
+    from ...models import driver_seat_half_car
+    plant = driver_seat_half_car(params, rear_delay="pade")
+    ctrl = L2GainDesign(weights=PAPER_RHO, weighting="quadratic").design(plant)
+    seeds = list(range(rng, rng + SEEDS["quick" if quick else "full"]))
+    fs = tables.forgetting_search(plant, ctrl, seeds=seeds, duration_s=100.0)
+    t6 = tables.table6(plant, ctrl, seeds=seeds, duration_s=100.0)
+    t7 = tables.table7(plant, ctrl, seeds=seeds, duration_s=100.0)
 
-
-def _from_tables(tables):
-    """Adapter: ridelab.estimation.tables (forgetting_search, table6, table7) -> the mapping
-    of the module docstring; the closed loop is the L2 design at the paper's rho."""
-    def provider(params, quick, rng):
-        from ...controllers.l2 import PAPER_RHO, L2GainDesign
-        from ...models import driver_seat_half_car
-        plant = driver_seat_half_car(params, rear_delay="pade")
-        ctrl = L2GainDesign(weights=PAPER_RHO, weighting="quadratic").design(plant)
-        seeds = list(range(rng, rng + SEEDS["quick" if quick else "full"]))
-        fs = tables.forgetting_search(plant, ctrl, seeds=seeds, duration_s=100.0)
-        t6 = tables.table6(plant, ctrl, seeds=seeds, duration_s=100.0)
-        t7 = tables.table7(plant, ctrl, seeds=seeds, duration_s=100.0)
-
-        def cells(rows):
-            return {sig: {w: {**{stat: v[stat]["mean"] for stat in ("mean", "max")},
-                              **{f"{stat}_sd": v[stat].get("std", float("nan"))
-                                 for stat in ("mean", "max")}}
-                          for w, v in row.items()} for sig, row in rows.items()}
-        notes = (f"ridelab.estimation.tables on the closed loop of the L2 design at the paper's "
-                 f"rho, scenario '{t6['scenario']}', sensor noise '{t6['sensor_noise']}', "
-                 f"{len(seeds)} seeds x 100 s at 0.01 s; values are means over the seeds, `sd` their "
-                 f"spread (standard deviation across seeds: the scatter of one record such as "
-                 f"the paper's, used as its statistical error in the verdict). "
-                 f"J: {fs['J_definition']} (eq 95 prints a sum, ~22 for equal filters; "
-                 f"Table 5 shows ~1). Bias: mean and max of |estimate - truth| over the record.")
-        return {"table5": {"b": [r["b"] for r in fs["rows"]],
-                           "J": [r["J"]["mean"] for r in fs["rows"]],
-                           "J_sd": [r["J"]["std"] for r in fs["rows"]]},
-                "table6": cells(t6["rows"]), "table7": cells(t7["rows"]),
-                "seeds": len(seeds), "notes": notes}
-    return provider
+    def cells(rows):
+        return {sig: {w: {**{stat: v[stat]["mean"] for stat in ("mean", "max")},
+                          **{f"{stat}_sd": v[stat].get("std", float("nan"))
+                             for stat in ("mean", "max")}}
+                      for w, v in row.items()} for sig, row in rows.items()}
+    notes = (f"ridelab.estimation.tables on the closed loop of the L2 design at the paper's "
+             f"rho, scenario '{t6['scenario']}', sensor noise '{t6['sensor_noise']}', "
+             f"{len(seeds)} seeds x 100 s at 0.01 s; values are means over the seeds, `sd` their "
+             f"spread (standard deviation across seeds: the scatter of one record such as "
+             f"the paper's, used as its statistical error in the verdict). "
+             f"J: {fs['J_definition']} (eq 95 prints a sum, ~22 for equal filters; "
+             f"Table 5 shows ~1). Bias: mean and max of |estimate - truth| over the record.")
+    return {"table5": {"b": [r["b"] for r in fs["rows"]],
+                       "J": [r["J"]["mean"] for r in fs["rows"]],
+                       "J_sd": [r["J"]["std"] for r in fs["rows"]]},
+            "table6": cells(t6["rows"]), "table7": cells(t7["rows"]),
+            "seeds": len(seeds), "notes": notes}
 
 
 def stage_estimation(ctx, report) -> None:
     s = report.section("Tables 5-7: forgetting factor and filter biases")
-    provider = _provider()
-    if provider is None:
-        msg = ("Tables 5-7 (estimation issue): `ridelab.estimation` does not provide "
-               "`tables_for_report` yet; their 76 numbers are 'not computed' in summary.json "
-               "(hook: ridelab.paper.stages.estimation)")
-        report.not_built.append(msg)
-        s.text("**Not built yet:** " + msg + ".")
-        return
-    data = provider(ctx.params, quick=ctx.quick, rng=ESTIMATION_SEED)
+    data = _estimation_data(ctx.params, quick=ctx.quick, rng=ESTIMATION_SEED)
     ref = reference_data()
     t5 = ref["table5"]
     got = data["table5"]

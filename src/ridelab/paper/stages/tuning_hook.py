@@ -9,8 +9,6 @@ about 40 s on this machine).
 
 from __future__ import annotations
 
-import importlib
-import importlib.util
 import warnings
 
 from ...controllers.l2 import PAPER_RHO, L2GainDesign
@@ -21,17 +19,8 @@ GA_GENERATIONS = 50
 GA_POPULATION = 48
 
 
-def _tuning_module():
-    if importlib.util.find_spec("ridelab.tuning") is None:
-        return None
-    try:
-        return importlib.import_module("ridelab.tuning")
-    except ImportError:
-        return None
-
-
 def tuned_design(ctx):
-    """(controller, label, info) for the fourth column, or None if the GA is not available.
+    """(controller, label, info) for the fourth column.
 
     ``info`` may hold ``history`` (a mapping with ``generation``, ``best`` and optionally
     ``mean`` sequences) for the convergence figure, and ``rho``.
@@ -41,12 +30,10 @@ def tuned_design(ctx):
         return (ctrl, "quick run: the L2 design at the paper's rho (the GA is not run with "
                       "--quick; the full run tunes rho with the GA)",
                 {"rho": list(PAPER_RHO), "history": None, "ga_run": False})
-    tuning = _tuning_module()
-    if tuning is None or not hasattr(tuning, "TuningProblem"):
-        return None
+    from ...tuning import PAPER_FORCE_BUDGET_N, TuningProblem
     from ...tuning.ga import GAConfig, run_ga
-    budget = tuple(getattr(tuning, "PAPER_FORCE_BUDGET_N", (265.79, 390.68)))
-    problem = tuning.TuningProblem(params=ctx.params, bounds="wide", force_budget_n=budget)
+    budget = tuple(PAPER_FORCE_BUDGET_N)
+    problem = TuningProblem(params=ctx.params, bounds="wide", force_budget_n=budget)
     cfg = GAConfig(population=GA_POPULATION, generations=GA_GENERATIONS, seed=GA_SEED)
     say = ctx.facts.get("progress")
     result = run_ga(problem, cfg, progress=say if callable(say) else False)
