@@ -244,3 +244,14 @@ def test_stage_needing_a_failed_design_says_so(tmp_path, monkeypatch, params):
     with pytest.raises(StageMissing, match="did not complete"):
         stage_table4(ctx, report_mod.Report(tmp_path))
     assert np.isfinite(ctx.plant.A).all()
+
+
+def test_control_from_the_estimate_section(quick_report):
+    """Figure 1's loop: the KF-fed loop is worse than sampled full-state feedback (the
+    estimate cannot be better than the state) but far better than passive, per index."""
+    import pandas as pd
+    out_dir = quick_report
+    df = pd.read_csv(out_dir / "tables" / "control_from_estimate.csv").set_index("index")
+    head = df.loc["head_acc_m_s2"]
+    assert head["full_state (sampled)"] <= head["kf (sampled)"] < 0.5 * head["passive (sampled)"]
+    assert "Control from the estimate (Figure 1)" in (out_dir / "report.md").read_text()

@@ -13,7 +13,7 @@ from .comfort import stage_comfort
 from .context import Context
 from .control import stage_controllers, stage_energy, stage_table4, stage_tuned
 from .differences import stage_differences
-from .estimation import stage_estimation
+from .estimation import stage_control_from_estimate, stage_estimation
 from .figures import stage_figures, stage_simulations
 from .measured import stage_measured
 from .passive import stage_passive
@@ -30,6 +30,7 @@ STAGES: list[tuple[str, Callable]] = [
     ("structure", stage_structure),
     ("time simulations (100 s at 0.01 s)", stage_simulations),
     ("estimation: Tables 5-7", stage_estimation),
+    ("control from the estimate (Figure 1)", stage_control_from_estimate),
     ("measured data (synthetic log, Figures 13-15)", stage_measured),
     ("figures", stage_figures),
     ("where ridelab differs", stage_differences),

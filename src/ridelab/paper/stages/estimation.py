@@ -14,6 +14,7 @@ import math
 
 import pandas as pd
 
+from ...models.signals import TABLE4_INDICES
 from ..reference import reference_data
 from ..verdict import entry
 from .common import display, write_csv
@@ -135,3 +136,52 @@ def stage_estimation(ctx, report) -> None:
 def unit_of_key(signal: str) -> str:
     from ...models.signals import unit_of
     return unit_of(signal)
+
+
+#: Control from the estimate (the paper's Figure 1): seeds and record length per run kind.
+FEEDBACK_RUNS = {"quick": (2, 30.0), "full": (5, 100.0)}
+
+
+def stage_control_from_estimate(ctx, report) -> None:
+    """u = K x_hat with x_hat from the KF or the AKF (Figure 1), sampled at 0.01 s with a
+    zero-order hold, beside sampled full-state feedback, passive, and the continuous-time
+    stationary values (``ridelab.estimation.control.simulate_estimate_feedback``)."""
+    from ...estimation.control import simulate_estimate_feedback
+    ctx.need("l2_active")
+    s = report.section("Control from the estimate (Figure 1)")
+    n_seeds, duration = FEEDBACK_RUNS["quick" if ctx.quick else "full"]
+    out = simulate_estimate_feedback(ctx.plant, ctx.controllers["l2_active"],
+                                     seeds=list(range(ESTIMATION_SEED, ESTIMATION_SEED
+                                                      + n_seeds)),
+                                     duration_s=duration, sensor_noise="paper_inferred")
+    rows = []
+    for key in TABLE4_INDICES:
+        f, u = display(key)
+        r = {"index": key, "unit": u}
+        for mode in ("passive", "full_state", "kf", "akf"):
+            cell = out["modes"][mode]["rms"][key]
+            r[f"{mode} (sampled)"] = cell["mean"] * f
+            r[f"{mode} sd"] = cell["std"] * f
+        r["full state (continuous)"] = out["continuous_full_state_rms"][key] * f
+        r["passive (continuous)"] = out["continuous_passive_rms"][key] * f
+        rows.append(r)
+    df = pd.DataFrame(rows)
+    write_csv(df, ctx.out_dir, "control_from_estimate.csv")
+    head = {m: out["modes"][m]["rms"]["head_acc_m_s2"]["mean"]
+            for m in ("passive", "full_state", "kf", "akf")}
+    head["continuous"] = out["continuous_full_state_rms"]["head_acc_m_s2"]
+    ctx.facts["control_from_estimate"] = {
+        "head_kf_over_full_state": out["modes"]["kf"]["rms"]["head_acc_m_s2"]["mean"]
+        / out["modes"]["full_state"]["rms"]["head_acc_m_s2"]["mean"]}
+    s.text(
+        f"The L2 design at the paper's rho feeds back road and Padé states no sensor measures; "
+        f"in the paper's Figure 1 they come from the filter. Here u = K x_hat with x_hat from the "
+        f"Kalman filter or the Sage-Husa filter (b = 0.98) on the six measurements of eq (74) "
+        f"(sensor grade 'paper_inferred'), simulated at 0.01 s with the force held over each "
+        f"step, {n_seeds} seeds x {duration:g} s, the same noise for every mode. 'sampled' "
+        f"columns are RMS means over the seeds (sd: their spread); the continuous columns are "
+        f"the stationary values of the ideal loops. Holding the force over 0.01 s already "
+        f"changes the result: head acceleration {head['full_state']:.3f} m/s^2 with sampled "
+        f"full-state feedback against {head['continuous']:.3f} m/s^2 for the continuous loop; "
+        f"the Kalman estimate then adds {100 * (head['kf'] / head['full_state'] - 1):.0f} % and "
+        f"the adaptive filter {100 * (head['akf'] / head['full_state'] - 1):.0f} %.").table(df)
