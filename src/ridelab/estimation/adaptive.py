@@ -172,6 +172,8 @@ class FastSageHusaEngine(SageHusaEngine):
         self._HTe[:n] = self.HT
         self._Qe = np.zeros((n, 1, m))
         self._Qe[:, 0, :n] = self.Q
+        # [Qd, 0] tiled over the seeds: a plain copy into B is ~2x faster than broadcasting
+        self._Qe_tiled = np.ascontiguousarray(np.broadcast_to(self._Qe, B.shape))
         R3 = self._R3 = np.zeros((3 * p, S, m))            # [U^T; L^T/2; U^T], see above
         HPH = self._HPH = np.empty((p, S, p))              # [a, s, b] = (H P_s H^T)[a, b]
         M = self._M = np.empty((p, p, S))                  # S_s, then -S_s^-1
@@ -264,7 +266,7 @@ class FastSageHusaEngine(SageHusaEngine):
             for b, c in self._v_phi:
                 matmul(Phi, b, out=c)
             if self._gemm_beta:
-                np.copyto(B, self._Qe)
+                np.copyto(B, self._Qe_tiled)
                 Phie = self._Phie_F
                 for c, b in self._v_phit:
                     _dgemm(1.0, Phie, c, beta=1.0, c=b, overwrite_c=1)
