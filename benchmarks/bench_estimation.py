@@ -4,10 +4,8 @@ filterpy's KalmanFilter (one seed at a time, predict + update per step) on the s
 Model: the paper's closed loop (L2 full-state feedback, 22 states, 6 measurements of eq 74,
 paper_inferred sensor grade). The ridelab KF keeps one covariance for all seeds (it does not
 depend on the data) and freezes the gain once converged; the AKF has one covariance per seed
-(batched numpy; ``akf`` is the default fast engine, with its numba kernel when numba is
-installed, ``akf_reference`` the reference engine, and the largest relative difference of
-their estimates is reported). The fast AKF is run once on 3 steps before the timed runs (numba
-import and JIT compile or cache load; its time is reported, not counted). filterpy is timed on
+(batched numpy; ``akf`` is the default fast engine, ``akf_reference`` the reference engine,
+and the largest relative difference of their estimates is reported). filterpy is timed on
 ``filterpy_steps`` steps of one seed and its cost per filter step is compared with ridelab's
 cost per (seed x step). Every timing is the median of
 ``REPEATS`` runs made in the same process (filterpy's too), so a speed-up is a ratio of
@@ -42,13 +40,6 @@ def main(quick: bool = False) -> dict:
     Z = X @ model.H.T + rng.standard_normal((n_seeds, n_steps, 6)) * np.sqrt(np.diag(model.R))
     del X
     out = {"n_steps": n_steps, "n_seeds": n_seeds}
-    # warm-up, not timed below: the first fast AKF engine imports numba and compiles its kernel
-    # (or loads it from numba's on-disk cache); reported separately
-    from ridelab.estimation import adaptive
-    t0 = time.perf_counter()
-    SageHusaFilter().run(model, Z[:2, :3])
-    out["akf_first_call_s"] = time.perf_counter() - t0
-    out["akf_numba_kernel"] = adaptive.USE_NUMBA
     xs = {}
     for name, f in (("kf", KalmanFilter()), ("akf", SageHusaFilter()),
                     ("akf_reference", SageHusaFilter(path="reference"))):
@@ -104,9 +95,6 @@ def main(quick: bool = False) -> dict:
     r = out["filterpy"]
     print(f"{'filterpy':<14}{r['seconds']:>12.3f}{r['us_per_filter_step']:>16.3f}"
           f"   ({r['steps']} steps, 1 seed)  " + " ".join(f"{t:.3f}" for t in r["seconds_all"]))
-    print(f"AKF fast path: numba kernel {'used' if out['akf_numba_kernel'] else 'not installed'}"
-          f"; first call (warm-up, not in the timings above; numba import + compile or cache "
-          f"load) {out['akf_first_call_s']:.2f} s")
     print(f"AKF fast path vs reference engine: max relative difference of the estimates "
           f"{out['akf']['max_rel_diff_vs_reference']:.2e}")
     print(f"targets: >= {TARGET_SPEEDUP:g}x filterpy; AKF <= {TARGET_AKF_S:g} s: {out['targets']}")

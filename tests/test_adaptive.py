@@ -4,7 +4,6 @@ is misspecified or changes (over seeds, with error bounds); guard; mean estimate
 import numpy as np
 import pytest
 
-import ridelab.estimation.adaptive as _adaptive
 from ridelab.controllers.l2 import L2GainDesign
 from ridelab.errors import ParameterError
 from ridelab.estimation import SageHusaFilter, KalmanFilter, closed_loop_model
@@ -128,24 +127,15 @@ def test_bad_forgetting_and_structure():
         SageHusaFilter(estimate_mean="yes")
 
 
-#: the fast engine with and without its optional numba kernel (numba not installed: the
-#: numpy path only, which is then the only one the library can take)
-NUMBA_FLAGS = [False] + ([True] if _adaptive.USE_NUMBA else [])
-
-
-@pytest.mark.parametrize("use_numba", NUMBA_FLAGS)
 @pytest.mark.parametrize("kw", [{}, {"structure": "full"}, {"estimate_mean": True},
                                 {"gate_sigma": 3.0}])
-def test_fast_engine_equals_reference_engine(loop, kw, use_numba, monkeypatch):
-    """The default (fast) engine evaluates eq (94) as P - (U L^T + L U^T)/2 (numpy path) or
-    P - V V^T with V = U C^-T, S = C C^T (numba kernel), U = P H^T: the expanded Joseph form
-    of the reference engine rewritten with the exact gain; all must give the same estimates,
-    R and counts to rounding. 1e-9 relative: measured ~1e-12 over 10,000 steps x 100 seeds
-    (benchmark); rounding, not a modelling difference. Includes NaN samples and (with the
-    3-sigma gate) rejections, which take the masked numpy branch (the kernel declines those
-    steps), so the kernel run also switches between the two paths."""
+def test_fast_engine_equals_reference_engine(loop, kw):
+    """The default (fast) engine evaluates eq (94) as P - U L^T - L (U^T - S L^T), U = P H^T,
+    which is the expanded Joseph form of the reference engine rewritten; both must give the
+    same estimates, R and counts to rounding. 1e-9 relative: measured ~1e-12 over 10,000
+    steps x 100 seeds (benchmark); rounding, not a modelling difference. Includes NaN samples
+    and (with the 3-sigma gate) rejections, which take the masked branch."""
     from ridelab.estimation.adaptive import FastSageHusaEngine, SageHusaEngine
-    monkeypatch.setattr(_adaptive, "USE_NUMBA", use_numba)
     plant, ctrl = loop
     model = closed_loop_model(plant, ctrl, 0.01, "paper_inferred")
     run = run_scenario(plant, ctrl, "dropout", seeds=[0, 1, 2], duration_s=10.0,
@@ -154,7 +144,6 @@ def test_fast_engine_equals_reference_engine(loop, kw, use_numba, monkeypatch):
     assert np.isnan(Z).any()
     fast_f, ref_f = SageHusaFilter(**kw), SageHusaFilter(path="reference", **kw)
     assert type(fast_f.start(model, 1)) is FastSageHusaEngine
-    assert (fast_f.start(model, 1)._kernel is not None) == use_numba
     assert type(ref_f.start(model, 1)) is SageHusaEngine
     fast, ref = fast_f.run(model, Z, keep_R=True), ref_f.run(model, Z, keep_R=True)
     scale = np.abs(ref.x_post).max(axis=(0, 1))
@@ -171,16 +160,13 @@ def test_bad_path():
         SageHusaFilter(path="modal")
 
 
-@pytest.mark.parametrize("use_numba", NUMBA_FLAGS)
-def test_fast_engine_equals_reference_with_forces_P_assignment_and_per_seed_b(loop, use_numba,
-                                                                              monkeypatch):
+def test_fast_engine_equals_reference_with_forces_P_assignment_and_per_seed_b(loop):
     """The paths the closed-loop comparison above does not take: held forces u[k-1] (the
     input model: Gamma_u, D_u non-zero; used by ridelab.estimation.control), a covariance
     assigned after start (``eng.P = ...``, as control.py does) and one forgetting factor per
     seed (the forgetting-factor search). Same 1e-9 criterion and reason as above."""
     from ridelab.estimation import input_model
     from ridelab.estimation.kalman import run_engine
-    monkeypatch.setattr(_adaptive, "USE_NUMBA", use_numba)
     plant, ctrl = loop
     model = input_model(plant, 0.01, "paper_inferred")
     n_seeds, n_steps = 3, 400

@@ -36,7 +36,6 @@ that step; d_k still advances with k.
 
 from __future__ import annotations
 
-import importlib.util
 from dataclasses import dataclass
 from typing import Any
 
@@ -47,11 +46,6 @@ from scipy.linalg.blas import dgemm as _dgemm
 from ..errors import ParameterError
 from .kalman import FilterEngine, KalmanFilter, _as_float
 from .model import EstimationModel
-
-#: use the numba kernel (:func:`_full_diagonal_update`) when numba is installed (optional
-#: dependency; imported only when a fast engine is made); read when an engine is made (set
-#: False to force the numpy path, e.g. in the tests).
-USE_NUMBA = importlib.util.find_spec("numba") is not None
 
 STRUCTURES = ("diagonal", "full")
 PATHS = ("fast", "reference")
@@ -172,8 +166,6 @@ class FastSageHusaEngine(SageHusaEngine):
         self._HTe[:n] = self.HT
         self._Qe = np.zeros((n, 1, m))
         self._Qe[:, 0, :n] = self.Q
-        # [Qd, 0] tiled over the seeds: a plain copy into B is ~2x faster than broadcasting
-        self._Qe_tiled = np.ascontiguousarray(np.broadcast_to(self._Qe, B.shape))
         R3 = self._R3 = np.zeros((3 * p, S, m))            # [U^T; L^T/2; U^T], see above
         HPH = self._HPH = np.empty((p, S, p))              # [a, s, b] = (H P_s H^T)[a, b]
         M = self._M = np.empty((p, p, S))                  # S_s, then -S_s^-1
@@ -213,14 +205,6 @@ class FastSageHusaEngine(SageHusaEngine):
         self._Ct = C.transpose(1, 0, 2)
         self._MS = M.transpose(2, 0, 1)
         self._sw = [(M[k, k], M[k], M[k][:, None, :], M[:, k]) for k in range(p)]
-        self._kernel = _kernel() if USE_NUMBA else None
-        self._dbuf = np.empty(S)
-        self._zero_off = np.zeros((S, p))
-        self._eraw = np.empty((S, p))
-        self._gate2 = 0.0 if self.gate is None else float(self.gate) ** 2
-        V = self._V = np.zeros((p, S, m))                  # [C^-1 U^T, -C^-1 e], kernel path
-        self._leftV = V[:, :, :n].transpose(1, 2, 0)       # V_s = U_s C_s^-T, (S, n, p)
-        self._rightV = V.transpose(1, 0, 2)                # [V_s^T, -w_s], (S, p, n+1)
 
     # -- P and x live in B -------------------------------------------------------------------
     def _get(self, name):
@@ -266,7 +250,7 @@ class FastSageHusaEngine(SageHusaEngine):
             for b, c in self._v_phi:
                 matmul(Phi, b, out=c)
             if self._gemm_beta:
-                np.copyto(B, self._Qe_tiled)
+                np.copyto(B, self._Qe)
                 Phie = self._Phie_F
                 for c, b in self._v_phit:
                     _dgemm(1.0, Phie, c, beta=1.0, c=b, overwrite_c=1)
@@ -283,42 +267,6 @@ class FastSageHusaEngine(SageHusaEngine):
         HTe = self._HTe
         for u, h in self._v_hh:
             matmul(u, HTe, out=h)                               # H P_s H^T
-        if self._kernel is not None and self.structure == "diagonal" and self._step_kernel(
-                z, u_prev):
-            # eqs (87)-(88), (91), (92) by the kernel; eqs (93)-(94): B -= V [V^T, -w]
-            matmul(self._leftV, self._rightV, out=self._Ct)
-        else:
-            self._step_numpy(z, u_prev)
-            # eqs (93)-(94): B -= [U, L/2] [L^T/2, 0; U^T, -2 eps]
-            matmul(self._left, self._right, out=self._Ct)
-        B -= self._C
-        self.k += 1
-        return np.ascontiguousarray(B[:, :, n].T)
-
-    def _step_kernel(self, z, u_prev) -> bool:
-        """Eqs (92), (87)-(88) + guard, S (eq 91), L^T / 2 and the rank-2p operands for all
-        seeds by the compiled kernel; False (nothing changed) if a sample is missing or
-        rejected by the gate: that step takes the numpy path."""
-        b, k = self.b, self.k
-        d = (1.0 - b) / (1.0 - b ** (k + 1))                   # d_k (after eq 88)
-        dbuf = self._dbuf
-        dbuf[...] = d
-        if u_prev is not None and self.DuT.shape[0]:
-            zoff = u_prev @ self.DuT
-        else:
-            zoff = self._zero_off
-        e = np.empty_like(self._eraw)
-        ok = self._kernel(np.ascontiguousarray(z), zoff, self._R3, self._HPH, self.R, self.r,
-                          dbuf, self._floor2, self._gate2, self.estimate_mean, e, self._eraw, self.guard_count,
-                          self.guard_events, self._V, self._n)
-        if ok:
-            self.last_innovation = e
-        return ok
-
-    def _step_numpy(self, z, u_prev):
-        """Eqs (92), (87)-(88) + guard, (91) and the rank-2p operands with numpy calls over
-        the seeds (any structure, missing and rejected samples)."""
-        matmul = np.matmul
         zp = self._zp
         if u_prev is not None and self.DuT.shape[0]:
             zp = zp + u_prev @ self.DuT
@@ -362,6 +310,11 @@ class FastSageHusaEngine(SageHusaEngine):
         matmul(self._Si2, self._UTs, out=self._LT2)             # L^T / 2 (eq 91), last column 0
         np.copyto(self._U3, self._UT)
         np.multiply(e.T, -2.0, out=self._e3)
+        # eqs (93)-(94): B -= [U, L/2] [L^T/2, 0; U^T, -2 eps]
+        matmul(self._left, self._right, out=self._Ct)
+        B -= self._C
+        self.k += 1
+        return np.ascontiguousarray(B[:, :, n].T)
 
     def _sweep(self):
         """M (p, p, S) <- -M^-1 by the symmetric sweep over all pivots, vectorised over S."""
@@ -409,91 +362,6 @@ class FastSageHusaEngine(SageHusaEngine):
 #: on a loaded machine waits for a descheduled thread: measured with two busy processes on
 #: two cores, Phi @ B for 100 seeds took 3-35 ms as one threaded call, 50 us as 5 blocks.
 GEMM_BLOCK_MNK = 65536 * 4
-
-
-def _full_diagonal_update(z, zoff, R3, HPH, R, r, d, floor2, gate2, estimate_mean, e, eraw,
-                          guard_count, guard_events, V, n):  # pragma: no cover - compiled
-    """One step's small per-seed work, diagonal structure, for all seeds (compiled by numba;
-    the numpy path computes the same, see FastSageHusaEngine.step).
-
-    In: z (S, p) measurements; zoff (S, p) D_u u[k-1]; R3 (3p, S, n+1) with R3[:p, s] =
-    [U_s^T, H xhat_s] (U = P[k|k-1] H^T); HPH (p, S, p) H P H^T; R (S, p, p) R[k-1]; r (S, p)
-    r[k-1]; d (S,) d_k; floor2 (p,) guard floor of R; gate2 gate_sigma^2 (0: no gate).
-    First pass: if any z is not finite or (gate) e^2 > gate2 (HPH_ii + R_ii), return False
-    having changed nothing but e and eraw. Otherwise: e = z - H xhat - D_u u - r (eq 92),
-    R_ii (eq 88) with the guard (counts in guard_count, guard_events), r (eq 87),
-    the Cholesky factor C_s of S_s = H P H^T + R (eq 91) and V (p, S, n+1) with
-    V[:, s] = [C_s^-1 U_s^T, -C_s^-1 e_s]; return True. Then (eqs 91, 93, 94, with the exact
-    gain L = U S^-1) P - U S^-1 U^T = P - V_s V_s^T and xhat + L e = xhat + V_s C_s^-1 e_s:
-    B[:, s] -= V_s^T-stack @ V[:, s] (one rank-p product per seed).
-    """
-    S, p = z.shape
-    for s in range(S):                                     # pass 1: no state is changed
-        for i in range(p):
-            zi = z[s, i]
-            if not np.isfinite(zi):
-                return False
-            er = zi - (R3[i, s, n] + zoff[s, i])
-            ei = er - r[s, i] if estimate_mean else er
-            if gate2 > 0.0 and ei * ei > gate2 * (HPH[i, s, i] + R[s, i, i]):
-                return False
-            eraw[s, i] = er
-            e[s, i] = ei
-    Lc = np.empty((p, p))
-    for s in range(S):
-        ds = d[s]
-        low_any = False
-        for i in range(p):                                 # eq (88), guard; eq (87)
-            t = (e[s, i] * e[s, i] - HPH[i, s, i]) * ds
-            v = R[s, i, i] * (1.0 - ds) + t
-            if v < floor2[i]:
-                guard_count[s, i] += 1
-                low_any = True
-                v = floor2[i]
-            R[s, i, i] = v
-            if estimate_mean:
-                r[s, i] = (1.0 - ds) * r[s, i] + ds * eraw[s, i]
-        if low_any:
-            guard_events[s] += 1
-        for a in range(p):                                 # Cholesky of S = H P H^T + R
-            for c in range(a + 1):
-                acc = HPH[a, s, c]
-                if a == c:
-                    acc += R[s, a, a]
-                for q in range(c):
-                    acc -= Lc[a, q] * Lc[c, q]
-                if a == c:
-                    Lc[a, a] = np.sqrt(acc)
-                else:
-                    Lc[a, c] = acc / Lc[c, c]
-        for a in range(p):              # forward: Lc [V^T, w] = [U^T, e], eq (91) factored
-            for j in range(n):
-                V[a, s, j] = R3[a, s, j]
-            w = e[s, a]
-            for q in range(a):
-                f = Lc[a, q]
-                for j in range(n):
-                    V[a, s, j] -= f * V[q, s, j]
-                w -= f * V[q, s, n]
-            f = 1.0 / Lc[a, a]
-            for j in range(n):
-                V[a, s, j] *= f
-            V[a, s, n] = w * f
-        for a in range(p):                                 # [V^T, -w]
-            V[a, s, n] = -V[a, s, n]
-    return True
-
-
-_KERNEL = []
-
-
-def _kernel():
-    """The numba-compiled :func:`_full_diagonal_update` (compiled on first call, cached on
-    disk by numba)."""
-    if not _KERNEL:
-        import numba
-        _KERNEL.append(numba.njit(cache=True)(_full_diagonal_update))
-    return _KERNEL[0]
 
 
 def _blocks(total: int, mnk_per_unit: int) -> list[slice]:
