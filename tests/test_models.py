@@ -77,9 +77,8 @@ def test_rigid_heave_on_a_raised_road_is_an_equilibrium(params):
     m = driver_seat_half_car(params)
     x = np.zeros(22)
     for name in m.state_names:
-        if name.endswith("_m") and name not in ("body_pitch_rad",):
+        if name.endswith("_m"):            # every position and both road elevations
             x[m.index("state", name)] = 1.0
-    x[m.index("state", "pade_1")] = 0.0
     acc = [n for n in m.output_names if "acc" in n] + ["sws_front_m", "dtd_rear_m"]
     y = m.C[m.index("output", acc)] @ x
     assert np.abs(y).max() < 1e-9

@@ -38,11 +38,11 @@ from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np
-import scipy.linalg as sla
 
 from ..errors import ModelStructureError, ParameterError, SolverError
 from ..models import signals as S
 from ..models.statespace import NamedStateSpace
+from ..simulation.discretize import zoh_matrices
 from .base import StateFeedback
 from .hinf_lmi import hinf_state_feedback_lmi
 from .hinf_riccati import (check_state_feedback_structure, hinf_gamma_riccati,
@@ -210,11 +210,7 @@ class L2GainDesign:
         ol = np.linalg.eigvals(A)
         moved = np.array([min(np.abs(ol - p)) > 1e-2 * max(abs(p), 1.0) for p in cl])
         fast = cl[(np.abs(cl) > nyq) & moved]
-        n, m = A.shape[0], B2.shape[1]
-        M = np.zeros((n + m, n + m))
-        M[:n, :n], M[:n, n:] = A * dt, B2 * dt
-        E = sla.expm(M)
-        Phi, Gam = E[:n, :n], E[:n, n:]
+        Phi, Gam = zoh_matrices(A, B2, dt)
         rho_d = float(np.abs(np.linalg.eigvals(Phi + Gam @ K)).max())
         out = {"closed_loop_poles": tuple(complex(p) for p in cl), "nyquist_rad_s": nyq,
                "fast_poles": tuple(complex(p) for p in fast),

@@ -138,26 +138,27 @@ def bias_table(run: ScenarioRun, signals: Sequence[str], which: Sequence[str],
     return out
 
 
-def table6(plant, controller=None, seeds=5, duration_s: float = 100.0,
-           sensor_noise="paper_inferred", scenario="nominal") -> dict[str, Any]:
-    """Table 6: bias of the raw observation, KF and AKF (b = 0.98) for the 6 measurements."""
+def _bias_report(table: str, signals, which, plant, controller, seeds, duration_s,
+                 sensor_noise, scenario) -> dict[str, Any]:
     run = run_scenario(plant, controller, scenario, seeds=seeds, duration_s=duration_s,
                        sensor_noise=sensor_noise)
     return {"scenario": run.scenario.name, "sensor_noise": run.model.meta["sensor_grade"],
             "seeds": run.seeds, "duration_s": duration_s,
-            "rows": bias_table(run, S.MEASUREMENTS, ("observed", "kf", "akf")),
-            "paper": paper_tables()["table6"]}
+            "rows": bias_table(run, signals, which), "paper": paper_tables()[table]}
+
+
+def table6(plant, controller=None, seeds=5, duration_s: float = 100.0,
+           sensor_noise="paper_inferred", scenario="nominal") -> dict[str, Any]:
+    """Table 6: bias of the raw observation, KF and AKF (b = 0.98) for the 6 measurements."""
+    return _bias_report("table6", S.MEASUREMENTS, ("observed", "kf", "akf"), plant, controller,
+                        seeds, duration_s, sensor_noise, scenario)
 
 
 def table7(plant, controller=None, seeds=5, duration_s: float = 100.0,
            sensor_noise="paper_inferred", scenario="nominal") -> dict[str, Any]:
     """Table 7: KF and AKF bias of head, chest, waist, hip and pitch acceleration."""
-    run = run_scenario(plant, controller, scenario, seeds=seeds, duration_s=duration_s,
-                       sensor_noise=sensor_noise)
-    return {"scenario": run.scenario.name, "sensor_noise": run.model.meta["sensor_grade"],
-            "seeds": run.seeds, "duration_s": duration_s,
-            "rows": bias_table(run, TABLE7_SIGNALS, ("kf", "akf")),
-            "paper": paper_tables()["table7"]}
+    return _bias_report("table7", TABLE7_SIGNALS, ("kf", "akf"), plant, controller, seeds,
+                        duration_s, sensor_noise, scenario)
 
 
 def forgetting_search(plant, controller=None, grid: Sequence[float] = PAPER_FORGETTING_GRID,
