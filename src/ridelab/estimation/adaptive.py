@@ -48,7 +48,7 @@ from .kalman import FilterEngine, KalmanFilter, _as_float
 from .model import EstimationModel
 
 STRUCTURES = ("diagonal", "full")
-PATHS = ("fast", "reference")
+PATHS = ("fast", "compiled", "numpy", "reference")
 
 
 class SageHusaEngine(FilterEngine):
@@ -353,7 +353,7 @@ class FastSageHusaEngine(SageHusaEngine):
 
     def info(self) -> dict[str, Any]:
         out = super().info()
-        out["path"] = "fast"
+        out["path"] = "numpy"
         return out
 
 
@@ -428,9 +428,28 @@ class SageHusaFilter(KalmanFilter):
                 self.joseph, None, False)
         kw = dict(forgetting=b, estimate_mean=self.estimate_mean, structure=self.structure,
                   floor_ratio=float(self.floor_ratio))
-        if self.path == "fast" and self.joseph == "expanded":
-            return FastSageHusaEngine(*args, **kw)
-        return SageHusaEngine(*args, **kw)
+        if self.path == "reference" or self.joseph != "expanded":
+            if self.path == "compiled":
+                raise ParameterError("SageHusaFilter", "path", "'compiled' with joseph="
+                                     "'expanded'", f"path='compiled', joseph={self.joseph!r}")
+            return SageHusaEngine(*args, **kw)
+        if self.path in ("fast", "compiled"):
+            from .compiled import CompiledSageHusaEngine, modal_form, numba_available
+            why = None
+            if not numba_available():
+                why = "numba is not installed (pip install \"ridelab[fast]\")"
+            elif self.structure != "diagonal":
+                why = "the compiled engine runs structure='diagonal' only"
+            else:
+                modal = modal_form(model.Phi)
+                if modal is None:
+                    why = "Phi has no well-conditioned modal form"
+            if why is None:
+                return CompiledSageHusaEngine(*args, modal=modal, **kw)
+            if self.path == "compiled":
+                raise ParameterError("SageHusaFilter", "path", f"'compiled' where it can run"
+                                     f" ({why})", "compiled")
+        return FastSageHusaEngine(*args, **kw)
 
 
 __all__ = ["SageHusaFilter", "SageHusaEngine", "FastSageHusaEngine", "STRUCTURES", "PATHS"]

@@ -357,11 +357,18 @@ def run_engine(eng: FilterEngine, Z: np.ndarray, U: np.ndarray | None = None,
     X = np.empty((s, N, eng.model.n_states))
     E = np.empty((s, N, p))
     Rt = np.empty((s, N, p)) if keep_R else np.empty((s, 0, p))
-    for k in range(N):
-        X[:, k] = eng.step(Z[:, k], None if U is None else U[:, k])
-        E[:, k] = eng.last_innovation
-        if keep_R:
-            Rt[:, k] = eng.R_diagonal()
+    if hasattr(eng, "run_block"):                 # compiled engine: blocks of steps per call
+        from .compiled import BLOCK_STEPS
+        for k0 in range(0, N, BLOCK_STEPS):
+            blk = slice(k0, min(k0 + BLOCK_STEPS, N))
+            eng.run_block(Z[:, blk], None if U is None else U[:, blk],
+                          out=(X[:, blk], E[:, blk], Rt[:, blk] if keep_R else None))
+    else:
+        for k in range(N):
+            X[:, k] = eng.step(Z[:, k], None if U is None else U[:, k])
+            E[:, k] = eng.last_innovation
+            if keep_R:
+                Rt[:, k] = eng.R_diagonal()
     info = {"filter": name, "freeze_step": eng.freeze_step,
             "shared_covariance_at_end": eng.shared}
     info.update(getattr(eng, "info", lambda: {})())
