@@ -89,6 +89,7 @@ def test_step_by_step_equals_block_run(model, Z, kw):
     eng = f.start(model, Zn.shape[0])
     X = np.array([eng.step(Zn[:, k]) for k in range(Zn.shape[1])]).transpose(1, 0, 2)
     assert eng.k == Zn.shape[1]
+    assert len(compiled._kernel(None).signatures) == 1      # one compiled version for both
     np.testing.assert_allclose(X, block.x_post, rtol=0, atol=1e-12 * np.abs(X).max())
     np.testing.assert_array_equal(eng.missing, block.missing)
     np.testing.assert_allclose(eng.R_diagonal(), block.R_trace[:, -1], rtol=1e-12)
@@ -115,3 +116,11 @@ def test_broken_covariance_raises_a_solver_error(model, Z):
     eng.P = -np.eye(model.n_states)
     with pytest.raises(SolverError, match="positive definite"):
         eng.run_block(Z[:, :5])
+
+
+def test_read_only_measurements_are_accepted(model, Z):
+    Zr = Z.copy()
+    Zr.flags.writeable = False
+    a = SageHusaFilter(path="compiled").run(model, Zr)
+    b = SageHusaFilter(path="compiled").run(model, Z.copy())
+    np.testing.assert_array_equal(a.x_post, b.x_post)

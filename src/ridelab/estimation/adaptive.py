@@ -32,6 +32,13 @@ counted (per channel for the diagonal structure; on every channel for the full o
 
 Missing, rejected channels: their rows/columns of R and their r entries are not updated at
 that step; d_k still advances with k.
+
+Engines (``SageHusaFilter.path``), all evaluating this recursion and tested against each
+other: "reference" (:class:`SageHusaEngine`, the literal Joseph form), "numpy"
+(:class:`FastSageHusaEngine`, a few large BLAS calls per step), "compiled"
+(:class:`ridelab.estimation.compiled.CompiledSageHusaEngine`, numba, modal coordinates;
+diagonal structure) and "fast", the default: compiled where it can run (numba installed,
+diagonal structure, a well-conditioned modal form), else numpy.
 """
 
 from __future__ import annotations
@@ -115,8 +122,8 @@ class SageHusaEngine(FilterEngine):
 
 
 class FastSageHusaEngine(SageHusaEngine):
-    """The Sage-Husa recursion of the module docstring, evaluated with a few large BLAS calls
-    per step (same results to rounding; the tests compare it with the reference engine).
+    """The numpy engine: the Sage-Husa recursion of the module docstring, evaluated with a few
+    large BLAS calls per step (same results to rounding; the tests compare it with the reference engine).
 
     Layout. The covariances and the estimates of all seeds live in one array
     ``B`` (n, n_seeds, n + 1): ``B[:, s, :n] = P_s``, ``B[:, s, n] = xhat_s``. Then
@@ -387,7 +394,9 @@ class SageHusaFilter(KalmanFilter):
 
     ``forgetting`` b in (0, 1) (the paper selects 0.98, Table 5); ``estimate_mean``: estimate
     the measurement-noise mean r (eqs 87, 92); ``structure``: "diagonal" | "full";
-    ``floor_ratio``: guard floor of R in units of the assumed R (> 0). ``R`` is the initial /
+    ``floor_ratio``: guard floor of R in units of the assumed R (> 0); ``path``: the engine,
+    one of PATHS (module docstring; "compiled" raises ParameterError where it cannot run,
+    "fast" falls back to "numpy"). ``R`` is the initial /
     assumed R (weight 1 - d_0 = 0 with the paper's d_k: it is used only by the gate at k = 0).
     Other fields as :class:`KalmanFilter`.
     """

@@ -26,6 +26,7 @@ engines. The tests compare this engine with the reference engine to 1e-9.
 from __future__ import annotations
 
 import importlib.util
+import inspect
 from dataclasses import dataclass
 from typing import Any
 
@@ -284,13 +285,37 @@ def _akf_block(Z, Uin, D, first, P, Pn, x, xn, Rd, r, Qm, a, c, q, Hm, Gm, Du, T
 
 
 _KERNEL: list = []
+_ARG_NAMES = tuple(inspect.signature(_akf_block).parameters)
+#: X_out, E_out, R_out are typed as any-layout arrays, so one compiled version serves both
+#: fresh arrays (``step``) and slices of a record's outputs
+_OUT_ARGS = tuple(_ARG_NAMES.index(a) for a in ("X_out", "E_out", "R_out"))
+#: the inputs are typed read-only, so a caller's read-only array is accepted as well
+_IN_ARGS = tuple(_ARG_NAMES.index(a) for a in ("Z", "Uin", "D", "Qm", "a", "c", "q", "Hm",
+                                                "Gm", "Du", "T", "floor2"))
 
 
-def _kernel():
-    """:func:`_akf_block` compiled by numba (on first use; cached on disk by numba)."""
+def _kernel(args):
+    """:func:`_akf_block` compiled by numba for the types of ``args`` (on first use) and
+    cached on disk (beside the module, else in numba's user cache directory;
+    ``NUMBA_CACHE_DIR`` overrides). Where no cache location is writable numba refuses
+    ``cache=True`` and the kernel is compiled for this process only.
+    ``fastmath={"contract"}`` lets LLVM fuse multiply-adds (FMA), no other relaxation of IEEE
+    arithmetic."""
     if not _KERNEL:
         import numba
-        _KERNEL.append(numba.njit(cache=True, error_model="numpy", fastmath={"contract"})(_akf_block))
+        from numba import types
+        argtypes = [numba.typeof(a) for a in args]
+        for i in _OUT_ARGS:
+            argtypes[i] = types.Array(types.float64, 3, "A")
+        for i in _IN_ARGS:
+            argtypes[i] = argtypes[i].copy(readonly=True)
+        sig = types.int64(*argtypes)
+        opts = dict(error_model="numpy", fastmath={"contract"})
+        try:
+            kern = numba.njit([sig], cache=True, **opts)(_akf_block)
+        except RuntimeError:                    # "cannot cache function ...: no locator"
+            kern = numba.njit([sig], cache=False, **opts)(_akf_block)
+        _KERNEL.append(kern)
     return _KERNEL[0]
 
 
@@ -341,7 +366,6 @@ class CompiledSageHusaEngine(SageHusaEngine):
         self._b = (np.full(S, float(self.b)) if np.ndim(self.b) == 0
                    else np.asarray(self.b, float).reshape(S))
         self._G0, self._D0 = np.zeros((n, 0)), np.zeros((p, 0))
-        self._kern = _kernel()
 
     # -- state in the original coordinates -----------------------------------------------------
     def _ready_(self):
@@ -426,13 +450,14 @@ class CompiledSageHusaEngine(SageHusaEngine):
         if K == 0:
             return X, E, Rt
         gate2 = 0.0 if self.gate is None else float(self.gate) ** 2
-        res = self._kern(Z, Uin, self._weights(K), self.first, self._Pm, self._Pm2,
-                         self._xm, self._xn, self._Rd, self.r, self._Qm, self._modal.a,
-                         self._modal.c, self._modal.q, self._Hm, G, Dm,
-                         self._T, self._floor2, gate2, self.estimate_mean, keep_R,
-                         X, E, Rt, self.missing, self.rejections, self.guard_count,
-                         self.guard_events, self._U, self._HPH, self._C, self._e,
-                         self._zp, self._cinv, self._w, self._msk)
+        args = (Z, Uin, self._weights(K), self.first, self._Pm, self._Pm2,
+                self._xm, self._xn, self._Rd, self.r, self._Qm, self._modal.a,
+                self._modal.c, self._modal.q, self._Hm, G, Dm,
+                self._T, self._floor2, gate2, self.estimate_mean, keep_R,
+                X, E, Rt, self.missing, self.rejections, self.guard_count,
+                self.guard_events, self._U, self._HPH, self._C, self._e,
+                self._zp, self._cinv, self._w, self._msk)
+        res = _kernel(args)(*args)
         if res < 0:
             raise SolverError("the innovation covariance of the adaptive filter lost positive"
                               " definiteness", status="not_positive_definite")
