@@ -175,7 +175,8 @@ def _akf_block(Z, Uin, D, first, P, Pn, x, xn, Rd, r, Qm, a, c, q, Hm, Gm, Du, T
         # U^T = Ht P (p, n, S) by one gemm: P is symmetric, so (Ht P)[b, i, s] = sum_j
         # Ht[b, j] P[j, i, s] with P seen as an n x (n S) matrix
         np.dot(Hm, P.reshape(n, n * S), U.reshape(p, n * S))
-        # H P H^T (p, p, S), lower triangle; predicted measurement zp = Ht x + D_u u
+        np.dot(Hm, x, zp)                       # predicted measurement Ht x (+ D_u u below)
+        # H P H^T (p, p, S), lower triangle
         for b in range(p):
             for b2 in range(b + 1):
                 for s in range(S):
@@ -184,12 +185,6 @@ def _akf_block(Z, Uin, D, first, P, Pn, x, xn, Rd, r, Qm, a, c, q, Hm, Gm, Du, T
                     h = Hm[b, i]
                     for s in range(S):
                         HPH[b, b2, s] += h * U[b2, i, s]
-            for s in range(S):
-                zp[b, s] = 0.0
-            for j in range(n):
-                h = Hm[b, j]
-                for s in range(S):
-                    zp[b, s] += h * x[j, s]
         # innovation, gate, eqs (87)-(88) with the guard, Cholesky of S, w = C^-1 eps
         for s in range(S):
             low_any = False
@@ -271,13 +266,7 @@ def _akf_block(Z, Uin, D, first, P, Pn, x, xn, Rd, r, Qm, a, c, q, Hm, Gm, Du, T
                     for s in range(S):
                         P[j, i, s] = P[i, j, s]
         # estimates in the original coordinates: X = T x
-        for i in range(n):
-            for s in range(S):
-                xn[i, s] = 0.0
-            for j in range(n):
-                t_ij = T[i, j]
-                for s in range(S):
-                    xn[i, s] += t_ij * x[j, s]
+        np.dot(T, x, xn)
         for s in range(S):
             for i in range(n):
                 X_out[s, k, i] = xn[i, s]
