@@ -190,13 +190,37 @@ def test_interrupted_and_resumed_run_equals_uninterrupted(problem, tmp_path):
                out_dir=tmp_path / "cut", resume=True, progress=_quiet)
 
 
+# A weighting the full report's GA drew (seed 2021, wide bounds): rho3 ~ 8e7 against
+# rho4 ~ 0.03 puts invariant zeros of [A - jwI, B2; C1, D12] at +-65.3 rad/s on the axis.
+AXIS_ZERO_RHO = [1.0, 3.1143941445828487, 83457755.29959936, 0.02823937206831578,
+                 420951.2904631609, 255.8117761617787, 4.2332805362317005, 175.6993733495359,
+                 35.40056541163202]
+
+
+def test_axis_zero_weighting_is_a_named_structure_failure(data):
+    """The fitness skips the structure test for speed; a failed design runs it, so this
+    weighting is counted as what it is (it used to surface as a root finder's RuntimeError),
+    and the Riccati route without the structure test raises a SolverError, not an error of
+    scipy's brentq or a gamma of infinity."""
+    from ridelab.controllers.hinf_riccati import hinf_gamma_riccati
+    from ridelab.errors import SolverError
+    rec = evaluate_candidate(data, AXIS_ZERO_RHO)
+    assert rec["status"] == "structure:imaginary_axis_zero"
+    assert rec["penalised"] == FAILED_PENALTY
+    w = np.sqrt(AXIS_ZERO_RHO)[:, None]
+    with pytest.raises(SolverError, match="no finite gamma"):
+        hinf_gamma_riccati(data.A, data.B1, data.B2, w * data.C[list(data.perf)],
+                           w * data.D[list(data.perf)], rtol=1e-4, margin=0.01,
+                           check_structure=False)
+
+
 def test_failed_designs_are_penalised_and_counted_not_raised(monkeypatch):
     _failing_riccati(monkeypatch)
     bad = SearchBounds((1.0,) + (1e-8,) * 8, (1.0,) + (1e-7,) * 8, name="bad")
     res = run_ga(TuningProblem(bounds=bad), GAConfig(population=4, generations=1, seed=0),
                  progress=_quiet)
     n_failed = sum(res["failure_counts"].values())
-    assert n_failed >= 1 and all(k.startswith(("solver:", "runtime:", "linalg:"))
+    assert n_failed >= 1 and all(k.startswith(("solver:", "runtime:", "linalg:", "structure:"))
                                  for k in res["failure_counts"])
     assert sum(sum(h["failed_in_generation"].values()) for h in res["history"]) == n_failed
     assert all(math.isfinite(h["best_penalised"]) for h in res["history"])

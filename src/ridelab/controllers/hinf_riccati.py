@@ -444,7 +444,21 @@ def _root_s(game: _Game, rtol: float, s_max: float = 1e28,
                               status="gamma_zero")
         g1 = tr(s1)
     lo = tr.s_feas
-    brentq(tr, lo, tr.s_infeas, xtol=1e-300, rtol=rtol, maxiter=200)
+    try:
+        brentq(tr, lo, tr.s_infeas, xtol=1e-300, rtol=rtol, maxiter=200)
+    except RuntimeError:
+        # brentq's interpolation can stall where g is not smooth near the root (the
+        # imaginary-axis distance of the eigenvalues is noisy there; one weighting of the
+        # report's GA run, tests/test_l2.py): finish by bisection of the tracked bracket
+        for _ in range(200):
+            lo, hi = tr.s_feas, tr.s_infeas
+            if not lo < hi or hi - lo <= rtol * hi:
+                break
+            tr(0.5 * (lo + hi))
+    if not tr.s_feas < tr.s_infeas:
+        raise SolverError("the hyperbolicity test of the Hamiltonian is not monotone in gamma"
+                          " near gamma_min (a feasible gamma below an infeasible one)",
+                          status="bracket_inconsistent")
     return tr.s_feas, tr.s_infeas
 
 
@@ -733,6 +747,11 @@ def hinf_gamma_riccati(A, B1, B2, C1, D12, rtol: float = 1e-7, margin: float | N
         # the eigenvalue-count lower bound and the verified norm can disagree at rounding
         # level (measured 2.6e-7 relative, draw 17 of seed 7, literal): keep lo <= gamma_min
         lo = min(lo, cand)
+    if not np.isfinite(cand):
+        raise SolverError("no finite gamma was certified: no stabilising Riccati solution at any"
+                          " tested gamma (an invariant zero of [A - jwI, B2; C1, D12] on the "
+                          "imaginary axis does this; check_structure=True names it)",
+                          status="no_finite_gamma")
     gamma_min = cand / sc.gamma_factor
     info = {"method": method, "hamiltonian_evaluations": game.evals,
             "riccati_residual_rel_at_gamma_min": extra["riccati_residual_rel"],

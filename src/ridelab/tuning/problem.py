@@ -211,6 +211,32 @@ def _eval_failure(reason: str, rho) -> dict[str, Any]:
             "gamma_min": None, "bandwidth_hz": None}
 
 
+def _design_failure(data: FitnessData, rho: np.ndarray):
+    """The failure record for ``rho``: ``failure(reason)``. The fitness skips the structure
+    test of the H-inf theory for speed; when a design fails it is run, and a weighting that
+    puts an invariant zero of [A - jwI, B2; C1, D12] on the imaginary axis (some rho_i near 0
+    against others, e.g. 1e8 : 0.03; found in the report's GA run) is reported as such
+    ("structure:...") instead of by the solver's symptom."""
+    from ..controllers.hinf_riccati import check_state_feedback_structure
+
+    def failure(reason: str) -> dict[str, Any]:
+        w = np.sqrt(rho)[:, None]
+        try:
+            with np.errstate(all="ignore"):
+                check_state_feedback_structure(data.A, data.B1, data.B2,
+                                               w * data.C[list(data.perf)],
+                                               w * data.D[list(data.perf)])
+        except ModelStructureError as err:
+            msg = str(err)
+            reason = ("structure:d12_rank" if msg.startswith("D12") else
+                      "structure:not_stabilisable" if "not stabilisable" in msg else
+                      "structure:imaginary_axis_zero")
+        except Exception:  # noqa: BLE001 - the test itself failing keeps the first reason
+            pass
+        return _eval_failure(reason, rho)
+    return failure
+
+
 def evaluate_candidate(data: FitnessData, rho: Sequence[float]) -> dict[str, Any]:
     """Design the L2 gain for ``rho`` (Riccati route) and evaluate it (one Lyapunov solve).
 
@@ -225,6 +251,7 @@ def evaluate_candidate(data: FitnessData, rho: Sequence[float]) -> dict[str, Any
     rho = np.asarray(rho, float)
     if rho.shape != (len(data.perf),) or not np.all(np.isfinite(rho)) or not np.all(rho > 0):
         return _eval_failure("invalid_weights", rho)
+    failure = _design_failure(data, rho)
     try:
         with np.errstate(all="ignore"), warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -245,19 +272,19 @@ def evaluate_candidate(data: FitnessData, rho: Sequence[float]) -> dict[str, Any
             rms = np.sqrt(np.maximum(var, 0.0))
             cl = np.linalg.eigvals(Acl)
     except SolverError as err:
-        return _eval_failure(f"solver:{(err.status or 'error').split()[0]}", rho)
+        return failure(f"solver:{(err.status or 'error').split()[0]}")
     except ModelStructureError:
-        return _eval_failure("unstable_closed_loop", rho)
+        return failure("unstable_closed_loop")
     except RidelabError as err:
-        return _eval_failure(f"error:{type(err).__name__}", rho)
+        return failure(f"error:{type(err).__name__}")
     except FloatingPointError:
-        return _eval_failure("floating_point", rho)
+        return failure("floating_point")
     except (np.linalg.LinAlgError, ValueError, ArithmeticError) as err:
-        return _eval_failure(f"linalg:{type(err).__name__}", rho)
-    except RuntimeError as err:                        # e.g. brentq: no convergence
-        return _eval_failure(f"runtime:{type(err).__name__}", rho)
+        return failure(f"linalg:{type(err).__name__}")
+    except RuntimeError as err:                        # e.g. a root finder: no convergence
+        return failure(f"runtime:{type(err).__name__}")
     except Exception as err:  # noqa: BLE001 - any other failure is a counted reason, not a crash
-        return _eval_failure(f"unexpected:{type(err).__name__}", rho)
+        return failure(f"unexpected:{type(err).__name__}")
     ol = data.open_loop_poles
     moved = [abs(p) for p in cl if np.min(np.abs(ol - p)) > MOVED_POLE_RTOL * max(abs(p), 1.0)]
     bandwidth_hz = float(max(moved, default=0.0) / (2 * math.pi))
