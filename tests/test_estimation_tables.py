@@ -88,5 +88,31 @@ def test_control_from_the_estimate(loop):
     # the L2 loop (full state or estimated) rides far better than the passive car
     assert modes["kf"]["rms"]["head_acc_m_s2"]["mean"] < \
         0.5 * modes["passive"]["rms"]["head_acc_m_s2"]["mean"]
-    with pytest.raises(ParameterError, match="scenario"):
-        simulate_estimate_feedback(plant, ctrl, scenario="stuck", seeds=1, duration_s=1.0)
+
+
+
+def test_control_from_the_estimate_with_a_stuck_sensor(loop):
+    """The front body accelerometer and front SWS sensor freeze at the value the loop
+    measured at 30 % of the record, until 50 %. The filter trusts the frozen values and
+    u = K xhat drives the car with a wrong state: measured (2 seeds x 12 s, paired noise)
+    front SWS 58x and head acceleration 7x the nominal loop's RMS without a gate. The 5-sigma
+    gate rejects the frozen channels whenever their innovation grows (~1300 rejections) but
+    accepts them again when the estimate has drifted to them: SWS still 9.9x, head 2.5x. An
+    innovation gate is no stuck-sensor detector in a closed loop; asserted with wide margins:
+    > 5x without the gate, and the gate at least halves the damage."""
+    plant, ctrl = loop
+    ratios = {}
+    for gate in (None, 5.0):
+        kw = dict(modes=("kf",), seeds=2, duration_s=10.0, burn_in_s=2.0, gate_sigma=gate)
+        nominal = simulate_estimate_feedback(plant, ctrl, **kw)["modes"]["kf"]
+        stuck = simulate_estimate_feedback(plant, ctrl, scenario="stuck", **kw)["modes"]["kf"]
+        assert stuck["finite"] and nominal["rejections"] == 0
+        assert (stuck["rejections"] > 0) == (gate is not None)
+        ratios[gate] = {name: stuck["rms"][name]["mean"] / nominal["rms"][name]["mean"]
+                        for name in ("head_acc_m_s2", "sws_front_m")}
+    assert ratios[None]["sws_front_m"] > 5 and ratios[None]["head_acc_m_s2"] > 2
+    for name in ("head_acc_m_s2", "sws_front_m"):
+        assert 1.0 < ratios[5.0][name] < 0.5 * ratios[None][name]
+    from ridelab.estimation.scenarios import scenario
+    (lo, hi, ch), = scenario("stuck").stuck_windows(1000)
+    assert (lo, hi) == (300, 500) and len(ch) == 2

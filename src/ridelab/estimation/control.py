@@ -12,6 +12,8 @@ Modes: "passive" (u = 0), "full_state" (u[k] = K x[k], the same sampled loop wit
 state), "kf", "akf". All modes of one seed share the same road (process) noise and sensor
 noise, so their differences are paired. The start x[0] ~ N(0, P) with P the stationary
 covariance of the sampled full-state loop; the first ``burn_in_s`` are discarded.
+Scenario faults act on the loop's measurements over fractions of the whole record (burn-in
+included); a "stuck" channel repeats the value the loop measured at the fault's start.
 
 Random numbers: seed s draws the start and the process noise from ``Generator(PCG64(s))``
 and the sensor noise from the scenario's stream ``PCG64([s, 1])``.
@@ -53,10 +55,6 @@ def simulate_estimate_feedback(plant, controller: StateFeedback, modes: Sequence
         if m not in MODES:
             raise ParameterError("simulate_estimate_feedback", "modes", f"names among {MODES}", m)
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
-    if any(f.kind == "stuck" for f in sc.faults):
-        raise ParameterError("simulate_estimate_feedback", "scenario",
-                             "a scenario without 'stuck' faults (the stuck value depends on "
-                             "the loop's own response)", sc.name)
     seeds = [int(s) for s in (range(seeds) if isinstance(seeds, int) else seeds)]
     model = input_model(plant, dt_s, sensor_noise)
     K = np.asarray(controller.K, float)
@@ -75,6 +73,7 @@ def simulate_estimate_feedback(plant, controller: StateFeedback, modes: Sequence
         W[i] = g.standard_normal((T, Lq.shape[1])) @ Lq.T
     sigma = np.sqrt(np.diag(model.R))
     V = sc.measurements(np.zeros((ns, T, p)), sigma, seeds)       # noise + NaN + spikes
+    stuck = sc.stuck_windows(T)     # applied in the loop: the frozen value is the loop's own
     fmodel = model.with_R(sc.assumed_R(model.R))
     C, D = model.output_rows(list(signals))
     out: dict[str, Any] = {"scenario": sc.name, "seeds": seeds, "duration_s": duration_s,
@@ -90,6 +89,7 @@ def simulate_estimate_feedback(plant, controller: StateFeedback, modes: Sequence
             eng = f.start(fmodel, ns)
             P0 = np.broadcast_to(Pss, eng.P.shape).copy()
             eng.P = P0
+        held: dict[int, np.ndarray] = {}                # stuck fault -> its frozen values
         sq = np.zeros((ns, len(signals)))
         est_err = np.zeros((ns, n))
         for k in range(T):
@@ -99,6 +99,11 @@ def simulate_estimate_feedback(plant, controller: StateFeedback, modes: Sequence
                 u = x @ K.T
             else:
                 z = x @ model.H.T + u_prev @ model.D_u.T + V[:, k]
+                for j, (lo, hi, ch) in enumerate(stuck):
+                    if k == lo:
+                        held[j] = z[:, ch].copy()
+                    if lo <= k < hi:
+                        z[:, ch] = held[j]
                 xh = eng.step(z, u_prev)
                 u = xh @ K.T
                 if k >= nb:

@@ -85,6 +85,14 @@ class Scenario:
     def assumed_R(self, R_nominal: np.ndarray) -> np.ndarray:
         return self.assumed_factor * np.asarray(R_nominal, float)
 
+    def stuck_windows(self, N: int) -> list[tuple[int, int, list[int]]]:
+        """(first, end, channel indices) of each "stuck" fault over a record of N samples:
+        the samples first..end-1 repeat the measurement at ``first`` (as in
+        :meth:`measurements`)."""
+        return [(int(f.start_fraction * N), int(f.end_fraction * N),
+                 [S.MEASUREMENTS.index(c) for c in f.channels])
+                for f in self.faults if f.kind == "stuck"]
+
     def measurements(self, Z_true: np.ndarray, sigma_nominal: np.ndarray,
                      seeds: Sequence[int]) -> np.ndarray:
         """Noisy, faulty measurements from the true ones Z_true (n_seeds, N, p) [SI]."""
