@@ -255,3 +255,23 @@ def test_control_from_the_estimate_section(quick_report):
     head = df.loc["head_acc_m_s2"]
     assert head["full_state (sampled)"] <= head["kf (sampled)"] < 0.5 * head["passive (sampled)"]
     assert "Control from the estimate (Figure 1)" in (out_dir / "report.md").read_text()
+
+
+def test_passive_shape_test_points_at_independent_wheel_inputs(quick_report):
+    """The shape section: the ratios agree with the independent RMS values of the same
+    table, the delayed road misses the paper's seat/head ratio by many sampling errors and
+    the independent-input reading does not (measured |z| 24 vs 1.0; asserted > 10 and < 3),
+    and the z-scores are log(paper / ridelab) / sampling_rel_se."""
+    shape = pd.read_csv(quick_report / "tables" / "table4_passive_shape.csv").set_index("ratio")
+    pas = pd.read_csv(quick_report / "tables" / "table4_passive.csv").set_index("index")
+    row = shape.loc["seat_acc_m_s2 / head_acc_m_s2"]
+    seat, head = pas.loc["seat_acc_m_s2"], pas.loc["head_acc_m_s2"]
+    assert row["paper"] == pytest.approx(seat["paper"] / head["paper"], rel=1e-12)
+    assert row["pade_delay"] == pytest.approx(seat["ridelab_pade"] / head["ridelab_pade"],
+                                              rel=1e-12)
+    assert row["independent_inputs"] == pytest.approx(
+        seat["independent_inputs"] / head["independent_inputs"], rel=1e-12)
+    assert row["z_pade"] == pytest.approx(
+        np.log(row["paper"] / row["pade_delay"]) / row["sampling_rel_se"], rel=1e-9)
+    assert abs(row["z_pade"]) > 10 and abs(row["z_independent"]) < 3
+    assert "independent noises" in (quick_report / "report.md").read_text()

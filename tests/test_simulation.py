@@ -413,3 +413,27 @@ def test_rear_noise_without_delay_is_refused(exact):
                              exact.input_names, exact.output_names, meta)
     with pytest.raises(ModelStructureError, match="rear_delay_s"):
         simulate(broken, duration_s=1.0)
+
+
+def test_rms_ratio_error_matches_the_spread_of_simulated_records(pade):
+    """The delta-method error of a ratio of two RMS from one record (analysis.statistics)
+    against the spread over 96 simulated 100 s records (exact noise). The sd of 96 samples
+    has a relative error of ~7 %; asserted within 25 % (3.5 of those sampling errors).
+    Head and seat move together, so their ratio is ~10x steadier than either RMS: the
+    reason the paper's driver-chain shape can be tested far more sharply than its levels."""
+    from ridelab.analysis.statistics import (mean_square_covariance, mean_square_standard_error,
+                                             rms_ratio_relative_error)
+    names = ["head_acc_m_s2", "seat_acc_m_s2", "pitch_acc_rad_s2", "body_acc_front_m_s2"]
+    pairs = [("seat_acc_m_s2", "head_acc_m_s2"), ("pitch_acc_rad_s2", "body_acc_front_m_s2")]
+    V = mean_square_covariance(pade, names, 100.0, DT)
+    np.testing.assert_allclose(np.sqrt(np.diag(V)),
+                               mean_square_standard_error(pade, names, 100.0, DT), rtol=1e-10)
+    model = rms_ratio_relative_error(pade, pairs, 100.0, DT)
+    res = simulate(pade, duration_s=100.0, seeds=list(range(96)), signals=names, keep="stats")
+    rms = dict(zip(names, np.sqrt(res.mean_squares).T))
+    for a, b in pairs:
+        q = rms[a] / rms[b]
+        assert np.std(np.log(q), ddof=1) == pytest.approx(model[(a, b)], rel=0.25)
+    C = pade.C[pade.index("output", ["head_acc_m_s2"])]
+    rel_head = np.sqrt(V[0, 0]) / (2 * (C @ state_covariance(pade) @ C.T)[0, 0])
+    assert model[pairs[0]] < 0.3 * rel_head

@@ -37,14 +37,43 @@ def autocovariance(system: NamedStateSpace, outputs: Sequence[str], dt_s: float,
     return out
 
 
+def cross_covariance(system: NamedStateSpace, outputs: Sequence[str], dt_s: float,
+                     n_lags: int, P: np.ndarray | None = None) -> np.ndarray:
+    """R[k, a, b] = E[y_a(t + k dt) y_b(t)] = C_a Phi^k P C_b^T, k = 0..n_lags-1: shape
+    (n_lags, m, m); the diagonal is :func:`autocovariance`. Same validity condition."""
+    P = state_covariance(system) if P is None else P
+    C = system.C[system.index("output", list(outputs))]
+    Phi = sla.expm(system.A * dt_s)
+    out = np.empty((n_lags, len(C), len(C)))
+    M = P @ C.T
+    for k in range(n_lags):
+        out[k] = C @ M
+        M = Phi @ M
+    return out
+
+
+def mean_square_covariance(system: NamedStateSpace, outputs: Sequence[str],
+                           duration_s: float, dt_s: float, P: np.ndarray | None = None,
+                           max_lag_s: float = 60.0) -> np.ndarray:
+    """Covariance (m, m) of the time-averaged squares y_a^2 of one record of N samples:
+    Cov(y_a^2(t), y_b^2(s)) = 2 r_ab(t - s)^2 for Gaussian outputs (Isserlis), so
+    cov_ab = (2/N^2) [N r_ab(0)^2 + sum_{k=1}^{N-1} (N - k) (r_ab(k)^2 + r_ba(k)^2)].
+    Lags beyond ``max_lag_s`` are dropped (every mode of the seed vehicle decays with a time
+    constant below 1.6 s, so r(k)^2 is below 1e-30 of r(0)^2 there)."""
+    N = int(round(duration_s / dt_s))
+    n_lags = min(N, int(round(max_lag_s / dt_s)) + 1)
+    R = cross_covariance(system, outputs, dt_s, n_lags, P)
+    w = (N - np.arange(n_lags))[:, None, None] * 1.0
+    R2 = R ** 2
+    cov = w[0] * R2[0] + (w[1:] * (R2[1:] + R2[1:].transpose(0, 2, 1))).sum(axis=0)
+    return 2.0 * cov / N ** 2
+
+
 def mean_square_standard_error(system: NamedStateSpace, outputs: Sequence[str],
                                duration_s: float, dt_s: float, n_records: int = 1,
                                max_lag_s: float = 60.0) -> np.ndarray:
-    """Standard error of the time-averaged y^2 over ``n_records`` independent records.
-
-    Lags beyond ``max_lag_s`` are dropped (every mode of the seed vehicle decays with a time
-    constant below 1.6 s, so r(k)^2 is below 1e-30 of r(0)^2 there).
-    """
+    """Standard error of the time-averaged y^2 over ``n_records`` independent records
+    (the diagonal of :func:`mean_square_covariance`)."""
     N = int(round(duration_s / dt_s))
     n_lags = min(N, int(round(max_lag_s / dt_s)) + 1)
     r = autocovariance(system, outputs, dt_s, n_lags)
@@ -52,6 +81,27 @@ def mean_square_standard_error(system: NamedStateSpace, outputs: Sequence[str],
     weights = np.where(k == 0, 1.0, 2.0) * (N - k)
     var = 2.0 * (weights * r ** 2).sum(axis=0) / N ** 2
     return np.sqrt(var / n_records)
+
+
+def rms_ratio_relative_error(system: NamedStateSpace, pairs: Sequence[tuple[str, str]],
+                             duration_s: float, dt_s: float, P: np.ndarray | None = None
+                             ) -> dict[tuple[str, str], float]:
+    """Relative standard error of the ratio rms_a / rms_b of two outputs estimated from the
+    same record (delta method on log q = (log ms_a - log ms_b) / 2):
+    var(log q) = (V_aa / ms_a^2 + V_bb / ms_b^2 - 2 V_ab / (ms_a ms_b)) / 4 with V from
+    :func:`mean_square_covariance`. Outputs that move together (a driver's head and seat)
+    have ratios far steadier than either RMS."""
+    names = sorted({n for pair in pairs for n in pair})
+    P = state_covariance(system) if P is None else P
+    C = system.C[system.index("output", names)]
+    ms = np.einsum("ij,jk,ik->i", C, P, C)
+    V = mean_square_covariance(system, names, duration_s, dt_s, P)
+    out = {}
+    for a, b in pairs:
+        i, j = names.index(a), names.index(b)
+        var = (V[i, i] / ms[i] ** 2 + V[j, j] / ms[j] ** 2 - 2 * V[i, j] / (ms[i] * ms[j])) / 4
+        out[(a, b)] = float(np.sqrt(max(var, 0.0)))
+    return out
 
 
 def mean_standard_error(system: NamedStateSpace, outputs: Sequence[str], duration_s: float,

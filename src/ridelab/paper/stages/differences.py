@@ -30,7 +30,16 @@ def _points(ctx, report) -> list[str]:
             f"noise (w_k ~ N(0, 1/dt) when held over dt, not N(0, 1)) and the ISO 8608 class-B "
             f"geometric mean Gd(n0) = 64e-6 m^3, ridelab's passive RMS are "
             f"{p['ratio_min']:.2f}x to {p['ratio_max']:.2f}x the paper's; {p['n_reproduced']} "
-            f"of 12 within 3 standard errors of a 100 s record. The residual is systematic.")
+            f"of 12 within 3 standard errors of a 100 s record. The residual is systematic, "
+            f"and its shape (seat/head, hip/head, pitch/body ratios, steady to 0.1-1.4 % in a "
+            f"100 s record) is off by up to {p['shape_z_pade_max']:.0f} standard errors. Read "
+            f"eqs (33)-(36) without eq (37), front and rear wheels driven by independent "
+            f"noises w1, w2, the shape agrees within {p['shape_z_independent_max']:.1f} "
+            f"standard errors while the levels stay "
+            f"{100 * (p['independent_ratio_range'][0] - 1):+.0f} ... "
+            f"{100 * (p['independent_ratio_range'][1] - 1):+.0f} % off: evidence that the "
+            f"paper simulated uncorrelated wheel inputs. ridelab keeps the delayed road the "
+            f"paper states and designs with.")
         pts.append(
             f"**Rear-wheel delay (eqs 37-39).** The paper's Padé approximation and the exact "
             f"delay give passive RMS ratios exact/Padé of {lo:.3f} to {hi:.3f} (pitch "
