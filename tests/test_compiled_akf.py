@@ -124,3 +124,25 @@ def test_read_only_measurements_are_accepted(model, Z):
     a = SageHusaFilter(path="compiled").run(model, Zr)
     b = SageHusaFilter(path="compiled").run(model, Z.copy())
     np.testing.assert_array_equal(a.x_post, b.x_post)
+
+
+def test_kernel_compiles_uncached_where_numba_cannot_cache(model, Z, monkeypatch):
+    """numba refuses cache=True at decoration time (RuntimeError "no locator available")
+    where no cache directory is writable; the kernel is then compiled for the process only
+    and gives the same estimates."""
+    import numba
+    real_njit = numba.njit
+    calls = []
+
+    def njit(*args, **kw):
+        calls.append(kw.get("cache"))
+        if kw.get("cache"):
+            raise RuntimeError("cannot cache function '_akf_block': no locator available")
+        return real_njit(*args, **kw)
+
+    expected = SageHusaFilter(path="compiled").run(model, Z).x_post
+    monkeypatch.setattr(numba, "njit", njit)
+    monkeypatch.setattr(compiled, "_KERNEL", [])
+    got = SageHusaFilter(path="compiled").run(model, Z).x_post
+    assert calls == [True, False]
+    np.testing.assert_array_equal(got, expected)
