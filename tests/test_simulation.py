@@ -437,3 +437,29 @@ def test_rms_ratio_error_matches_the_spread_of_simulated_records(pade):
     C = pade.C[pade.index("output", ["head_acc_m_s2"])]
     rel_head = np.sqrt(V[0, 0]) / (2 * (C @ state_covariance(pade) @ C.T)[0, 0])
     assert model[pairs[0]] < 0.3 * rel_head
+
+
+def test_independent_wheel_inputs_lyapunov_matches_simulation(exact):
+    """The report's 'independent_inputs' reading (passive stage): the exact-delay model's two
+    road-noise inputs driven by independent white noises, solved by Lyapunov. Checked here by
+    simulation: the same model with the rear input renamed, so the engine draws it as a
+    second independent noise (no delay). 64 seeds x 100 s; empirical se across seeds;
+    within 4.5 se (as the other Lyapunov-vs-simulation tests)."""
+    from ridelab.analysis import lyapunov_covariance, stationary_rms
+    from ridelab.models import NamedStateSpace
+    names = ["seat_acc_m_s2", "head_acc_m_s2", "pitch_acc_rad_s2", "sws_rear_m"]
+    G = exact.B[:, exact.index("input", ["road_noise", "road_noise_rear"])]
+    rms = stationary_rms(exact, names, P=lyapunov_covariance(exact.A, G))
+    inputs = ["road_noise_w2" if n == "road_noise_rear" else n for n in exact.input_names]
+    meta = {k: v for k, v in exact.meta.items() if k not in ("rear_delay", "rear_delay_s")}
+    indep = NamedStateSpace(exact.A, exact.B, exact.C, exact.D, exact.state_names, inputs,
+                            exact.output_names, meta=meta)
+    res = simulate(indep, duration_s=100.0, seeds=list(range(64)), signals=names, keep="stats")
+    ms = res.mean_squares
+    est, se = ms.mean(axis=0), ms.std(axis=0, ddof=1) / np.sqrt(ms.shape[0])
+    for j, n in enumerate(names):
+        assert abs(est[j] - rms[n] ** 2) < 4.5 * se[j], n
+    # and the reading differs from the delayed road where the report says it does
+    delayed = stationary_rms(exact, ["seat_acc_m_s2", "head_acc_m_s2"])
+    assert rms["seat_acc_m_s2"] / rms["head_acc_m_s2"] < \
+        0.95 * delayed["seat_acc_m_s2"] / delayed["head_acc_m_s2"]
