@@ -45,7 +45,9 @@ def lqr(plant):
 
 def _van_loan(A, G, dt):
     """Exact discretisation of dx = A x dt + G dW (Van Loan):
-    Phi = expm(A dt), Qd = int_0^dt e^{As} G G' e^{A's} ds."""
+    Phi = expm(A dt), Qd = int_0^dt e^{As} G G' e^{A's} ds. Written out here on purpose (not
+    ridelab.simulation): the power test then checks eq (71) against a simulation that shares
+    no code with the library's."""
     n = A.shape[0]
     M = np.zeros((2 * n, 2 * n))
     M[:n, :n] = -A

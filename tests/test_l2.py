@@ -17,21 +17,10 @@ from ridelab.controllers.l2 import (PAPER_GAMMA_MIN, FastPoleWarning, L2GainDesi
                                     gain_in_paper_layout)
 from ridelab.controllers.verify import hinf_norm, verify_state_feedback
 from ridelab.models import driver_seat_half_car, paper_form
-from ridelab.params import paper_parameters
 
 #: LMI vs Riccati gamma_min: both are the same infimum; the LMI's interior-point tolerance
 #: (1e-9 gap) and the Riccati bracket (1e-7) leave ~1e-6; the brief asks 1e-4.
 GAMMA_RTOL = 1e-4
-
-
-@pytest.fixture(scope="module")
-def params():
-    return paper_parameters()
-
-
-@pytest.fixture(scope="module")
-def plant(params):
-    return driver_seat_half_car(params, rear_delay="pade")
 
 
 @pytest.fixture(scope="module")

@@ -108,6 +108,8 @@ def test_every_bad_input_gives_its_clear_error(tmp_path, text, fragments):
 def test_file_level_errors(tmp_path):
     with pytest.raises(DataError, match="no such file"):
         read_test_log(tmp_path / "missing.csv")
+    with pytest.raises(DataError, match="cannot read the file"):       # a folder: no traceback
+        read_test_log(tmp_path)
     p = tmp_path / "bin.csv"
     p.write_bytes(b"time_s,hip_acc_m_s2\n0,\xff\xfe\n")
     with pytest.raises(DataError, match="expected UTF-8"):

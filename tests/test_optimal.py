@@ -23,11 +23,6 @@ BUDGET = (265.79, 390.68)            # seed paper, Section 3.4, RMS forces of it
 
 
 @pytest.fixture(scope="module")
-def plant():
-    return driver_seat_half_car(paper_parameters(), rear_delay="pade")
-
-
-@pytest.fixture(scope="module")
 def passive(plant):
     return stationary_rms(Passive().closed_loop(plant), list(ALLOWED_SIGNALS))
 

@@ -201,8 +201,10 @@ def test_load_csv_errors_name_file_line_column_expected_and_got(tmp_path, text, 
 
 
 def test_load_csv_missing_file_is_a_data_error(tmp_path):
-    with pytest.raises(DataError, match="cannot read the file"):
+    with pytest.raises(DataError, match="no such file; expected a road-profile CSV"):
         load_profile_csv(tmp_path / "nope.csv")
+    with pytest.raises(DataError, match="cannot read the file"):       # a folder
+        load_profile_csv(tmp_path)
 
 
 def test_extrapolation_is_an_error_unless_asked(tmp_path):

@@ -421,13 +421,13 @@ def test_rms_ratio_error_matches_the_spread_of_simulated_records(pade):
     has a relative error of ~7 %; asserted within 25 % (3.5 of those sampling errors).
     Head and seat move together, so their ratio is ~10x steadier than either RMS: the
     reason the paper's driver-chain shape can be tested far more sharply than its levels."""
-    from ridelab.analysis.statistics import (mean_square_covariance, mean_square_standard_error,
-                                             rms_ratio_relative_error)
+    from ridelab.analysis.statistics import mean_square_covariance, rms_ratio_relative_error
     names = ["head_acc_m_s2", "seat_acc_m_s2", "pitch_acc_rad_s2", "body_acc_front_m_s2"]
     pairs = [("seat_acc_m_s2", "head_acc_m_s2"), ("pitch_acc_rad_s2", "body_acc_front_m_s2")]
     V = mean_square_covariance(pade, names, 100.0, DT)
+    # the diagonal against this file's own Isserlis sum (_model_se_of_mean_square)
     np.testing.assert_allclose(np.sqrt(np.diag(V)),
-                               mean_square_standard_error(pade, names, 100.0, DT), rtol=1e-10)
+                               _model_se_of_mean_square(pade, names, 10_000, 1)[0], rtol=1e-8)
     model = rms_ratio_relative_error(pade, pairs, 100.0, DT)
     res = simulate(pade, duration_s=100.0, seeds=list(range(96)), signals=names, keep="stats")
     rms = dict(zip(names, np.sqrt(res.mean_squares).T))

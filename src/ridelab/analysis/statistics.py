@@ -25,16 +25,8 @@ def autocovariance(system: NamedStateSpace, outputs: Sequence[str], dt_s: float,
     Valid for a system whose noise enters only through its state (Padé road): with the exact
     delay the future noise correlates with the present state and this formula does not hold.
     """
-    P = state_covariance(system) if P is None else P
-    idx = system.index("output", list(outputs))
-    C = system.C[idx]
-    Phi = sla.expm(system.A * dt_s)
-    out = np.empty((n_lags, len(idx)))
-    M = P @ C.T                      # Phi^k P C^T, advanced one lag at a time
-    for k in range(n_lags):
-        out[k] = np.einsum("ij,ji->i", C, M)
-        M = Phi @ M
-    return out
+    return np.diagonal(cross_covariance(system, outputs, dt_s, n_lags, P), axis1=1,
+                       axis2=2).copy()
 
 
 def cross_covariance(system: NamedStateSpace, outputs: Sequence[str], dt_s: float,
@@ -74,13 +66,8 @@ def mean_square_standard_error(system: NamedStateSpace, outputs: Sequence[str],
                                max_lag_s: float = 60.0) -> np.ndarray:
     """Standard error of the time-averaged y^2 over ``n_records`` independent records
     (the diagonal of :func:`mean_square_covariance`)."""
-    N = int(round(duration_s / dt_s))
-    n_lags = min(N, int(round(max_lag_s / dt_s)) + 1)
-    r = autocovariance(system, outputs, dt_s, n_lags)
-    k = np.arange(n_lags)[:, None]
-    weights = np.where(k == 0, 1.0, 2.0) * (N - k)
-    var = 2.0 * (weights * r ** 2).sum(axis=0) / N ** 2
-    return np.sqrt(var / n_records)
+    V = mean_square_covariance(system, outputs, duration_s, dt_s, max_lag_s=max_lag_s)
+    return np.sqrt(np.diagonal(V) / n_records)
 
 
 def rms_ratio_relative_error(system: NamedStateSpace, pairs: Sequence[tuple[str, str]],

@@ -30,7 +30,6 @@ an editor shows it) and/or column, what was expected and what was given:
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -39,6 +38,7 @@ from typing import Mapping
 
 import numpy as np
 
+from .._csvtext import data_lines, read_text
 from ..errors import DataError, ParameterError
 
 #: Quantities a log may hold: quantity -> {unit suffix: factor to SI}.
@@ -258,37 +258,12 @@ def read_test_log(path, nan: str = "error", resample_hz: float | None = None,
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v)
                                                                            and v > 0):
             raise ParameterError("read_test_log", fname, "a finite number > 0", v)
-    p = Path(path)
-    name = str(p)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise DataError(f"{name}: no such file; expected a test-log CSV") from None
-    except UnicodeDecodeError as err:
-        raise DataError(f"{name}: expected UTF-8 text; got undecodable bytes at position "
-                        f"{err.start}") from None
+    name, text = read_text(path, "a test-log CSV")
     comments: list[str] = []
-    header = None
-    rows: list[list[float]] = []
-    lines: list[int] = []
-    for lineno, line in enumerate(text.splitlines(), start=1):
-        stripped = line.strip()
-        if not stripped:
-            continue
-        if stripped.startswith("#"):
-            comments.append(stripped[1:].strip())
-            continue
-        cells = next(csv.reader([line]))
-        where = f"{name}, line {lineno}"
-        if header is None:
-            header = _parse_header(cells, where)
-            continue
-        if len(cells) != len(header):
-            raise DataError(f"{where}: expected {len(header)} cells (one per header column "
-                            f"{', '.join(h[0] for h in header)}); got {len(cells)}: "
-                            f"{stripped!r}")
-        rows.append([_parse_number(c, where, h[0]) * h[2] for c, h in zip(cells, header)])
-        lines.append(lineno)
+    header, data_rows = data_lines(text, name, _parse_header, comments)
+    rows = [[_parse_number(c, where, h[0]) * h[2] for c, h in zip(cells, header)]
+            for _, where, cells in data_rows]
+    lines = [lineno for lineno, _, _ in data_rows]
     if header is None:
         raise DataError(f"{name}: no header line; expected a header with time_s (or time_ms) "
                         f"and signal columns from {_accepted_list()}")

@@ -98,6 +98,36 @@ def mechanics(params: Parameters, with_driver: bool = True) -> Mechanics:
     return Mechanics(tuple(coords), M, C, K, Br, Bu, rows)
 
 
+def output_points(mech: Mechanics, with_driver: bool = True
+                  ) -> dict[str, tuple[str, np.ndarray, tuple[float, float]]]:
+    """The measured points of the signals: signal -> (kind, q_row, road_coef). ``kind``
+    "acc": the signal is the acceleration q_row . q''; "pos": it is q_row . q + road_coef .
+    (x01, x02). One definition for every model built from :func:`mechanics` (this module's
+    and :func:`ridelab.road.response.road_input_plant`)."""
+    co = mech.coordinates
+
+    def e(name):
+        r = np.zeros(len(co))
+        r[co.index(name)] = 1.0
+        return r
+
+    acc, pos, flat = "acc", "pos", (0.0, 0.0)
+    points = {}
+    if with_driver:
+        for sig, body in (("head_acc_m_s2", "head"), ("chest_acc_m_s2", "chest"),
+                          ("waist_acc_m_s2", "waist"), ("hip_acc_m_s2", "hip"),
+                          ("seat_acc_m_s2", "seat")):
+            points[sig] = (acc, e(body), flat)
+    points["pitch_acc_rad_s2"] = (acc, e("body_pitch"), flat)
+    points["body_acc_front_m_s2"] = (acc, mech.rows["x8"], flat)          # eq (13)
+    points["body_acc_rear_m_s2"] = (acc, mech.rows["x9"], flat)           # eq (14)
+    points["sws_front_m"] = (pos, mech.rows["sws_front"], flat)           # x8 - x1
+    points["sws_rear_m"] = (pos, mech.rows["sws_rear"], flat)             # x9 - x2
+    points["dtd_front_m"] = (pos, e("front_wheel"), (-1.0, 0.0))          # x1 - x01
+    points["dtd_rear_m"] = (pos, e("rear_wheel"), (0.0, -1.0))            # x2 - x02
+    return points
+
+
 def _assemble(params: Parameters, with_driver: bool, rear_delay: str | None) -> NamedStateSpace:
     mech = mechanics(params, with_driver)
     hc = params.half_car
@@ -144,7 +174,6 @@ def _assemble(params: Parameters, with_driver: bool, rear_delay: str | None) -> 
     acc_x[:, iv] = -Minv @ mech.C
     acc_x[:, ir] = Minv @ mech.Br
     acc_u = Minv @ mech.Bu
-    co = mech.coordinates
 
     def pos_row(coef_q, road_coef=(0.0, 0.0)):
         r = np.zeros(n)
@@ -160,23 +189,8 @@ def _assemble(params: Parameters, with_driver: bool, rear_delay: str | None) -> 
         du[0:2] = coef_q @ acc_u
         return coef_q @ acc_x, du
 
-    def e(name):
-        r = np.zeros(nq)
-        r[co.index(name)] = 1.0
-        return r
-
-    if with_driver:
-        for sig, body in (("head_acc_m_s2", "head"), ("chest_acc_m_s2", "chest"),
-                          ("waist_acc_m_s2", "waist"), ("hip_acc_m_s2", "hip"),
-                          ("seat_acc_m_s2", "seat")):
-            out_rows[sig] = acc(e(body))
-    out_rows["pitch_acc_rad_s2"] = acc(e("body_pitch"))
-    out_rows["body_acc_front_m_s2"] = acc(mech.rows["x8"])       # eq (13)
-    out_rows["body_acc_rear_m_s2"] = acc(mech.rows["x9"])        # eq (14)
-    out_rows["sws_front_m"] = (pos_row(mech.rows["sws_front"]), zero_u)
-    out_rows["sws_rear_m"] = (pos_row(mech.rows["sws_rear"]), zero_u)
-    out_rows["dtd_front_m"] = (pos_row(e("front_wheel"), (-1.0, 0.0)), zero_u)
-    out_rows["dtd_rear_m"] = (pos_row(e("rear_wheel"), (0.0, -1.0)), zero_u)
+    for sig, (kind, q_row, road_coef) in output_points(mech, with_driver).items():
+        out_rows[sig] = acc(q_row) if kind == "acc" else (pos_row(q_row, road_coef), zero_u)
     for j, sig in enumerate(S.CONTROL_INPUTS):
         du = zero_u.copy()
         du[j] = 1.0

@@ -20,7 +20,6 @@ default is an error (``outside="error"``): silently inventing road is worse than
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass
 from importlib import resources
@@ -29,6 +28,7 @@ from typing import Sequence
 
 import numpy as np
 
+from .._csvtext import data_lines, read_text
 from ..errors import DataError
 from .profiles import RoadProfile, _raised_cosine
 
@@ -202,32 +202,13 @@ def load_profile_csv(path, outside: str = "error") -> MeasuredProfile:
     MeasuredProfile
         Distances and elevations in metres; ``source`` is the path.
     """
-    name = str(path)
-    _check_outside(outside, name)
-    try:
-        text = Path(path).read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise DataError(f"{name}: expected a UTF-8 text file, got undecodable bytes at "
-                        f"position {exc.start}") from None
-    except OSError as exc:
-        raise DataError(f"{name}: cannot read the file: {exc.strerror or exc}") from None
-
-    columns = None
+    _check_outside(outside, str(path))
+    name, text = read_text(path, "a road-profile CSV")
+    columns, data_rows = data_lines(text, name, _parse_header)
     distances: list[float] = []
     elevations: list[float] = []
     prev: tuple[float, str, int] | None = None   # (distance in file units, text, line)
-    for lineno, line in enumerate(text.splitlines(), start=1):
-        if not line.strip() or line.lstrip().startswith("#"):
-            continue
-        cells = next(csv.reader([line]))
-        where = f"{name}, line {lineno}"
-        if columns is None:
-            columns = _parse_header(cells, where)
-            continue
-        if len(cells) != len(columns):
-            raise DataError(f"{where}: expected {len(columns)} cells "
-                            f"({', '.join(c[0] for c in columns)}), got {len(cells)}: "
-                            f"{line.strip()!r}")
+    for lineno, where, cells in data_rows:
         row = {}
         for (col, quantity, factor), cell in zip(columns, cells):
             row[quantity] = (_parse_number(cell, where, col), cell.strip(), col, factor)

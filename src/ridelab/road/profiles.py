@@ -107,10 +107,12 @@ class RoadProfile:
 
 
 def _raised_cosine(s: np.ndarray, amplitude_m: float, length_m: float, start_m: float):
-    """z = A sin^2(pi xi) = A/2 (1 - cos 2 pi xi) on 0 <= xi = (s - start)/length <= 1."""
+    """(z, dz/ds): z = A sin^2(pi xi) = A/2 (1 - cos 2 pi xi) on 0 <= xi = (s - start)/length
+    <= 1, dz/ds = A pi / length sin(2 pi xi) there; both zero elsewhere."""
     xi = (s - start_m) / length_m
     inside = (xi >= 0.0) & (xi <= 1.0)
-    return np.where(inside, amplitude_m * np.sin(math.pi * xi) ** 2, 0.0), xi, inside
+    return (np.where(inside, amplitude_m * np.sin(math.pi * xi) ** 2, 0.0),
+            np.where(inside, amplitude_m * math.pi / length_m * np.sin(2.0 * math.pi * xi), 0.0))
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,9 +139,7 @@ class CosineBump(RoadProfile):
         return _raised_cosine(s, self.height_m, self.length_m, self.start_m)[0]
 
     def _slope(self, s):
-        _, xi, inside = _raised_cosine(s, self.height_m, self.length_m, self.start_m)
-        return np.where(inside, self.height_m * math.pi / self.length_m
-                        * np.sin(2.0 * math.pi * xi), 0.0)
+        return _raised_cosine(s, self.height_m, self.length_m, self.start_m)[1]
 
 
 @dataclass(frozen=True, eq=False)
@@ -164,9 +164,7 @@ class CosinePothole(RoadProfile):
         return -_raised_cosine(s, self.depth_m, self.length_m, self.start_m)[0]
 
     def _slope(self, s):
-        _, xi, inside = _raised_cosine(s, self.depth_m, self.length_m, self.start_m)
-        return np.where(inside, -self.depth_m * math.pi / self.length_m
-                        * np.sin(2.0 * math.pi * xi), 0.0)
+        return -_raised_cosine(s, self.depth_m, self.length_m, self.start_m)[1]
 
 
 @dataclass(frozen=True, eq=False)

@@ -52,7 +52,7 @@ def road_input_plant(params, with_driver: bool = True):
     """
     from ..models import signals as S
     from ..models.statespace import NamedStateSpace
-    from ..models.vehicle import mechanics
+    from ..models.vehicle import mechanics, output_points
 
     mech = mechanics(params, with_driver)
     nq = len(mech.coordinates)
@@ -72,30 +72,15 @@ def road_input_plant(params, with_driver: bool = True):
     acc_in = np.hstack([Minv @ mech.Bu, Minv @ mech.Br])
     co = mech.coordinates
 
-    def e(name):
-        r = np.zeros(nq)
-        r[co.index(name)] = 1.0
-        return r
-
     def acc(row_q):                 # acceleration of the point with displacement row_q
         return row_q @ acc_x, row_q @ acc_in
 
-    def pos(row_q, road=(0.0, 0.0)):
+    def pos(row_q, road):
         return np.concatenate([row_q, np.zeros(nq)]), np.array([0.0, 0.0, *road])
 
     rows: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-    if with_driver:
-        for sig, body in (("head_acc_m_s2", "head"), ("chest_acc_m_s2", "chest"),
-                          ("waist_acc_m_s2", "waist"), ("hip_acc_m_s2", "hip"),
-                          ("seat_acc_m_s2", "seat")):
-            rows[sig] = acc(e(body))
-    rows["pitch_acc_rad_s2"] = acc(e("body_pitch"))
-    rows["body_acc_front_m_s2"] = acc(mech.rows["x8"])          # eq (13)
-    rows["body_acc_rear_m_s2"] = acc(mech.rows["x9"])           # eq (14)
-    rows["sws_front_m"] = pos(mech.rows["sws_front"])           # x8 - x1
-    rows["sws_rear_m"] = pos(mech.rows["sws_rear"])             # x9 - x2
-    rows["dtd_front_m"] = pos(e("front_wheel"), (-1.0, 0.0))    # x1 - x01
-    rows["dtd_rear_m"] = pos(e("rear_wheel"), (0.0, -1.0))      # x2 - x02
+    for sig, (kind, q_row, road_coef) in output_points(mech, with_driver).items():
+        rows[sig] = acc(q_row) if kind == "acc" else pos(q_row, road_coef)
     for j, sig in enumerate(S.CONTROL_INPUTS):
         d = np.zeros(4)
         d[j] = 1.0

@@ -138,7 +138,6 @@ class ProcessExecutor(Executor):
 
 def _import_distributed():
     try:
-        import distributed  # noqa: F401
         from distributed import Client, LocalCluster
     except ImportError as err:
         raise MissingDependencyError(

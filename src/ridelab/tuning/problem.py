@@ -211,30 +211,25 @@ def _eval_failure(reason: str, rho) -> dict[str, Any]:
             "gamma_min": None, "bandwidth_hz": None}
 
 
-def _design_failure(data: FitnessData, rho: np.ndarray):
-    """The failure record for ``rho``: ``failure(reason)``. The fitness skips the structure
-    test of the H-inf theory for speed; when a design fails it is run, and a weighting that
-    puts an invariant zero of [A - jwI, B2; C1, D12] on the imaginary axis (some rho_i near 0
-    against others, e.g. 1e8 : 0.03; found in the report's GA run) is reported as such
+def _design_failure(reason: str, data: FitnessData, rho: np.ndarray, C1: np.ndarray,
+                    D12: np.ndarray) -> dict[str, Any]:
+    """The failure record of a design that failed for ``reason``. The fitness skips the
+    structure test of the H-inf theory for speed; a failed design runs it, and a weighting
+    that puts an invariant zero of [A - jwI, B2; C1, D12] on the imaginary axis (some rho_i
+    near 0 against others, e.g. 1e8 : 0.03; found in the report's GA run) is reported as such
     ("structure:...") instead of by the solver's symptom."""
     from ..controllers.hinf_riccati import check_state_feedback_structure
-
-    def failure(reason: str) -> dict[str, Any]:
-        w = np.sqrt(rho)[:, None]
-        try:
-            with np.errstate(all="ignore"):
-                check_state_feedback_structure(data.A, data.B1, data.B2,
-                                               w * data.C[list(data.perf)],
-                                               w * data.D[list(data.perf)])
-        except ModelStructureError as err:
-            msg = str(err)
-            reason = ("structure:d12_rank" if msg.startswith("D12") else
-                      "structure:not_stabilisable" if "not stabilisable" in msg else
-                      "structure:imaginary_axis_zero")
-        except Exception:  # noqa: BLE001 - the test itself failing keeps the first reason
-            pass
-        return _eval_failure(reason, rho)
-    return failure
+    try:
+        with np.errstate(all="ignore"):
+            check_state_feedback_structure(data.A, data.B1, data.B2, C1, D12)
+    except ModelStructureError as err:
+        msg = str(err)
+        reason = ("structure:d12_rank" if msg.startswith("D12") else
+                  "structure:not_stabilisable" if "not stabilisable" in msg else
+                  "structure:imaginary_axis_zero")
+    except Exception:  # noqa: BLE001 - the test itself failing keeps the first reason
+        pass
+    return _eval_failure(reason, rho)
 
 
 def evaluate_candidate(data: FitnessData, rho: Sequence[float]) -> dict[str, Any]:
@@ -251,24 +246,27 @@ def evaluate_candidate(data: FitnessData, rho: Sequence[float]) -> dict[str, Any
     rho = np.asarray(rho, float)
     if rho.shape != (len(data.perf),) or not np.all(np.isfinite(rho)) or not np.all(rho > 0):
         return _eval_failure("invalid_weights", rho)
-    failure = _design_failure(data, rho)
+    w = np.sqrt(rho)[:, None]                                        # quadratic reading of (55)
+    C1 = w * data.C[list(data.perf)]
+    D12 = w * data.D[list(data.perf)]
+
+    def failure(reason: str) -> dict[str, Any]:
+        return _design_failure(reason, data, rho, C1, D12)
+
     try:
         with np.errstate(all="ignore"), warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            w = np.sqrt(rho)[:, None]                                # quadratic reading of (55)
-            C1 = w * data.C[list(data.perf)]
-            D12 = w * data.D[list(data.perf)]
             ric = hinf_gamma_riccati(data.A, data.B1, data.B2, C1, D12, rtol=data.rtol,
                                      margin=data.margin, check_structure=False)
             K = ric.K
             if K is None or not np.all(np.isfinite(K)):
-                return _eval_failure("non_finite_gain", rho)
+                return failure("non_finite_gain")
             Acl = data.A + data.B2 @ K
             P = lyapunov_covariance(Acl, data.B1)                    # checks Hurwitz, residual
             Ccl = data.C + data.D @ K
             var = np.einsum("ij,jk,ik->i", Ccl, P, Ccl)
             if not np.all(np.isfinite(var)):
-                return _eval_failure("non_finite_rms", rho)
+                return failure("non_finite_rms")
             rms = np.sqrt(np.maximum(var, 0.0))
             cl = np.linalg.eigvals(Acl)
     except SolverError as err:
