@@ -42,3 +42,16 @@ class SolverError(RidelabError):
     def __init__(self, message: str, status: str | None = None):
         self.status = status
         super().__init__(message if status is None else f"{message} (solver status: {status})")
+
+
+class NumericallyMarginalError(ModelStructureError):
+    """A yes/no of the numerics (is this mode stable, is this eigenvalue on the imaginary
+    axis) has its answer inside the rounding band of the computation: the computed value is
+    closer to the boundary than floating point can resolve, so any answer would depend on the
+    machine. ``value`` is the computed quantity (e.g. the largest real part of an eigenvalue)
+    and ``band`` the rounding bound it was compared with."""
+
+    def __init__(self, message: str, value: float | None = None, band: float | None = None):
+        self.value = value
+        self.band = band
+        super().__init__(message)
