@@ -49,6 +49,8 @@ from ..errors import ParameterError, SolverError
 from ..models import half_car
 from ..models import signals as S
 from ..models.statespace import NamedStateSpace, _frozen
+from ..numerics.riccati import care
+from ..numerics.stability import require_hurwitz
 from ..params.types import Parameters
 from .base import OutputFeedback, Passive
 
@@ -187,19 +189,10 @@ class SensorNoise:
 
 
 def _care_checked(A, B, Q, R, S_=None, what="Riccati") -> np.ndarray:
-    """Stabilising X of A'X + XA - (XB + S) R^-1 (B'X + S') + Q = 0, residual checked."""
-    try:
-        X = sla.solve_continuous_are(A, B, Q, R, s=S_)
-    except (np.linalg.LinAlgError, ValueError) as exc:
-        raise SolverError(f"the {what} equation has no stabilising solution: {exc}",
-                          status="failed") from exc
-    S_ = np.zeros_like(B) if S_ is None else S_
-    XB = X @ B + S_
-    res = A.T @ X + X @ A - XB @ np.linalg.solve(R, XB.T) + Q
-    scale = max(np.abs(Q).max(), np.abs(A).max() * np.abs(X).max(), 1e-300)
-    if not np.all(np.isfinite(X)) or np.abs(res).max() > RICCATI_RTOL * scale:
-        raise SolverError(f"the {what} solution failed its residual check "
-                          f"({np.abs(res).max():.3g} vs scale {scale:.3g})", status="residual")
+    """Stabilising X of A'X + XA - (XB + S) R^-1 (B'X + S') + Q = 0 (:func:`ridelab.numerics.
+    riccati.care`: ordered Schur split at the n-th/(n+1)-th eigenvalue, sign-function
+    fallback, residual certificate)."""
+    X = care(A, B, Q, R, S_, what=what, rtol=RICCATI_RTOL)
     return 0.5 * (X + X.T)
 
 
@@ -210,11 +203,8 @@ def _frozen_complex(a) -> np.ndarray:
 
 
 def _require_hurwitz(A: np.ndarray, what: str) -> np.ndarray:
-    eig = np.linalg.eigvals(A)
-    if not eig.real.max() < 0:
-        raise SolverError(f"the {what} is not stable (largest real part {eig.real.max():.3g})",
-                          status="unstable")
-    return eig
+    """Eigenvalues of A; SolverError if unstable, NumericallyMarginalError inside the band."""
+    return require_hurwitz(A, what, unstable_error=SolverError)
 
 
 def _sws_rate_row(sys: NamedStateSpace, sws: str) -> np.ndarray:

@@ -54,6 +54,7 @@ from scipy.optimize import minimize
 from ..errors import ModelStructureError, ParameterError, SolverError
 from ..models import signals as S
 from ..models.statespace import NamedStateSpace
+from ..numerics.riccati import care
 
 #: Named groups of signals usable in --minimize / --subject-to.
 GROUPS: dict[str, tuple[str, ...]] = {
@@ -222,27 +223,14 @@ def normalised_variances(sp: ScaledProblem, Ks: np.ndarray) -> tuple[np.ndarray,
 
 
 def lqr_riccati(A, B, Q, R, N) -> np.ndarray:
-    """Stabilising X of A'X + XA - (XB + N) R^-1 (B'X + N') + Q = 0 by the ordered real Schur
-    form of the Hamiltonian (as ridelab's H-inf solver; residual checked)."""
-    n = A.shape[0]
-    Ri = np.linalg.inv(R)
-    Ab = A - B @ Ri @ N.T
-    Qb = Q - N @ Ri @ N.T
-    H = np.block([[Ab, -B @ Ri @ B.T], [-0.5 * (Qb + Qb.T), -Ab.T]])
-    T, U, sdim = sla.schur(H, output="real", sort="lhp")
-    if sdim != n:
-        raise SolverError("the LQR Hamiltonian has eigenvalues on the imaginary axis",
-                          status="imaginary_axis")
-    U11, U21 = U[:n, :n], U[n:, :n]
-    X = np.linalg.solve(U11.T, U21.T).T
-    X = 0.5 * (X + X.T)
-    res = A.T @ X + X @ A - (X @ B + N) @ Ri @ (B.T @ X + N.T) + Q
-    scale = max(np.abs(Q).max(), np.abs(A).max() * np.abs(X).max(),
-                np.abs((X @ B + N) @ Ri @ (B.T @ X + N.T)).max(), 1e-300)
-    if not np.isfinite(res).all() or np.abs(res).max() > 1e-6 * scale:
-        raise SolverError(f"the weighted LQR Riccati solution failed its residual check "
-                          f"({np.abs(res).max() / scale:.2e})", status="riccati_residual")
-    return X
+    """Stabilising X of A'X + XA - (XB + N) R^-1 (B'X + N') + Q = 0 by ridelab's one Riccati
+    solver (:func:`ridelab.numerics.riccati.care`: Hamiltonian split between the n-th and
+    (n+1)-th eigenvalue, residual certificate)."""
+    return care(A, B, Q, R, N, what="weighted LQR Riccati", rtol=LQR_RICCATI_RTOL)
+
+
+#: Relative residual accepted for the weighted LQR of the dual (its weights span many decades).
+LQR_RICCATI_RTOL = 1e-6
 
 
 def weighted_lqr(sp: ScaledProblem, w_obj: np.ndarray, w_con: np.ndarray):

@@ -1,0 +1,2 @@
+"""Numerical building blocks shared by every layer: rounding-aware eigenvalue decisions and the
+one Riccati solver (each with its certificate)."""

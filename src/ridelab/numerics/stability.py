@@ -1,0 +1,122 @@
+"""Eigenvalue decisions that do not hang on rounding.
+
+A computed eigenvalue lambda~ of A is the exact eigenvalue of A + E with ||E|| <= c eps ||A||
+(LAPACK ``geev`` is backward stable on the matrix it balances), so to first order
+
+    |lambda~ - lambda| <= kappa(lambda) ||E||,   kappa(lambda) = ||y|| ||x|| / |y^H x|     (S1)
+
+with x, y the right and left eigenvectors (J. H. Wilkinson, *The Algebraic Eigenvalue
+Problem*, 1965, ch. 2; G. W. Stewart & J.-G. Sun, *Matrix Perturbation Theory*, 1990, IV.2).
+For a defective eigenvalue (a Jordan block of size 2, as the rigid-body modes x'' = 0 of a
+vehicle) the first-order bound is replaced by the square-root one, |lambda~ - lambda| <=
+sqrt(||E|| ||A||) (Stewart & Sun IV.2.4, block size 2; ridelab's models have no larger
+blocks), which the computed kappa ~ eps^(-1/2) reproduces to within a small factor.
+
+:func:`eigenvalue_bands` evaluates the band beta_i = min(kappa_i e, sqrt(e ||A||)),
+e = ROUNDING_FACTOR eps ||A_bal||_F, on the diagonally balanced matrix (the one ``geev``
+works on; LAPACK's own eigenvalue error bound is eps ||A|| / s_i with s_i = 1 / kappa_i,
+LAPACK Users' Guide, 3rd ed., section 4.8.1). A stability decision is then three-valued:
+
+* every Re lambda_i + beta_i < 0: asymptotically stable, on every machine;
+* some Re lambda_i - beta_i > 0: unstable, on every machine;
+* otherwise the largest real part lies inside the rounding band: *numerically marginal*
+  (:class:`~ridelab.errors.NumericallyMarginalError`), the same answer on every machine.
+
+ROUNDING_FACTOR = 10 is the safety factor over LAPACK's bound. Measured on the driver model
+with an undamped seat (stiffness 1e-6 N/m, no damping), the computed real part of the seat
+mode is -2.8e-14 .. +3.7e-14 across BLAS kernels against a band of 2.7e-6 (marginal on every
+kernel); with a damping of 0.01 N s/m it is -7.1225071e-5 on every kernel (to 3e-11 relative; the
+imaginary part scatters by 5e-8), outside its band of 3.3e-6 (stable on every kernel).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..errors import ModelStructureError, NumericallyMarginalError
+
+#: Safety factor over LAPACK's eigenvalue error bound eps ||A_bal|| kappa.
+ROUNDING_FACTOR = 10.0
+
+
+def eigenvalue_bands(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(eigenvalues, rounding bands beta) of a square real matrix (see the module docstring).
+
+    beta_i bounds |computed - exact| of eigenvalue i to first order (square-root bound for a
+    defective pair); it is inf when A has non-finite entries."""
+    A = np.asarray(A, float)
+    n = A.shape[0]
+    if n == 0:
+        return np.zeros(0, complex), np.zeros(0)
+    if not np.all(np.isfinite(A)):
+        return np.full(n, np.nan + 0j), np.full(n, np.inf)
+    Ab, _ = sla.matrix_balance(A, permute=False)
+    w, vl, vr = sla.eig(Ab, left=True, right=True, check_finite=False)
+    # scipy normalises each eigenvector to unit 2-norm: kappa = 1 / |y^H x|
+    cos = np.abs(np.einsum("ij,ij->j", vl.conj(), vr))
+    e = ROUNDING_FACTOR * np.finfo(float).eps * np.linalg.norm(Ab, "fro")
+    with np.errstate(divide="ignore"):
+        kappa = np.where(cos > 0, 1.0 / cos, np.inf)
+    beta = np.minimum(kappa * e, np.sqrt(e * np.linalg.norm(Ab, "fro")))
+    return w, beta
+
+
+def stability_class(A: np.ndarray) -> tuple[str, np.ndarray, np.ndarray]:
+    """("stable" | "unstable" | "marginal", eigenvalues, bands) of the continuous-time A.
+
+    The eigenvectors (for kappa) are computed only when an eigenvalue is closer to the axis
+    than the largest band any eigenvalue can have (the square-root cap)."""
+    A = np.asarray(A, float)
+    if A.size and np.all(np.isfinite(A)):
+        Ab, _ = sla.matrix_balance(A, permute=False)
+        w = sla.eigvals(Ab, check_finite=False)
+        nrm = np.linalg.norm(Ab, "fro")
+        cap = np.sqrt(ROUNDING_FACTOR * np.finfo(float).eps) * nrm
+        if np.all(w.real + cap < 0):
+            return "stable", w, np.full(w.size, cap)
+    w, beta = eigenvalue_bands(A)
+    if w.size == 0:
+        return "stable", w, beta
+    if not np.all(np.isfinite(w)):
+        return "unstable", w, beta
+    if np.any(w.real - beta > 0):
+        return "unstable", w, beta
+    if np.all(w.real + beta < 0):
+        return "stable", w, beta
+    return "marginal", w, beta
+
+
+def require_hurwitz(A: np.ndarray, what: str = "system",
+                    unstable_error: type[Exception] = ModelStructureError,
+                    advice: str = "") -> np.ndarray:
+    """The eigenvalues of A if it is asymptotically stable beyond its rounding band.
+
+    Raises ``unstable_error`` (default :class:`ModelStructureError`) if an eigenvalue is
+    clearly in the right half plane, and :class:`NumericallyMarginalError` if the largest real
+    part lies within its rounding band of the imaginary axis."""
+    cls, w, beta = stability_class(A)
+    if cls == "stable":
+        return w
+    k = int(np.nanargmax(np.where(np.isfinite(w.real), w.real + beta, np.inf)))
+    worst, band = float(w[k].real), float(beta[k])
+    if cls == "unstable":
+        msg = (f"the {what} is not asymptotically stable (largest real part of an eigenvalue "
+               f"{worst:.3g}, beyond its rounding band {band:.2g}){advice}")
+        if unstable_error is ModelStructureError:
+            raise ModelStructureError(msg)
+        raise unstable_error(msg, status="unstable")
+    raise NumericallyMarginalError(
+        f"the {what} is numerically marginal: its eigenvalue {complex(w[k]):.6g} has real part "
+        f"{worst:.3g}, inside the rounding band +-{band:.2g} of the imaginary axis (first-order "
+        f"eigenvalue perturbation bound on the balanced matrix), so whether it is stable cannot "
+        f"be decided in double precision{advice}", value=worst, band=band)
+
+
+def near_imaginary_axis(w: np.ndarray, beta: np.ndarray) -> np.ndarray:
+    """Mask of the eigenvalues whose distance to the imaginary axis is within their band."""
+    return np.abs(np.asarray(w).real) <= np.asarray(beta)
+
+
+__all__ = ["eigenvalue_bands", "stability_class", "require_hurwitz", "near_imaginary_axis",
+           "ROUNDING_FACTOR"]
