@@ -104,9 +104,14 @@ def test_actuator_forces_are_internal(params):
 
 def test_half_car_matches_driver_model_when_driver_is_decoupled(params):
     """With a vanishing seat stiffness and damping the body/wheel outputs of the 9-DOF model
-    tend to the 4-DOF half car's (driver mass 70.2 kg no longer loads the body)."""
+    tend to the 4-DOF half car's (driver mass 70.2 kg no longer loads the body).
+
+    The seat keeps a damping of 0.01 N s/m: its mode (real part -7.1e-5 1/s) then lies 20x
+    outside its rounding band (3.3e-6), so the stationary covariance exists on every machine;
+    the seat force it leaves on the body is ~c v, and the outputs differ from the half car's
+    by 2.8e-6 relative (measured), well inside 1e-4."""
     sd = dataclasses.replace(params.seat_driver, seat_stiffness_n_per_m=1e-6,
-                             seat_damping_ns_per_m=0.0)
+                             seat_damping_ns_per_m=1e-2)
     p9 = dataclasses.replace(params, seat_driver=sd)
     r9 = stationary_rms(Passive().closed_loop(driver_seat_half_car(p9)))
     r4 = stationary_rms(Passive().closed_loop(half_car(params)))
@@ -114,6 +119,26 @@ def test_half_car_matches_driver_model_when_driver_is_decoupled(params):
         if k.startswith("force"):
             continue
         assert r9[k] == pytest.approx(r4[k], rel=1e-4), k
+
+
+def test_an_undamped_seat_mode_is_numerically_marginal(params):
+    """Without seat damping the seat-and-driver mode on its 1e-6 N/m spring is undamped: the
+    exact real part is 0, the computed one is +-3e-14 depending on the BLAS kernel. ridelab
+    says so (NumericallyMarginalError, with the band) instead of a kernel-dependent answer;
+    the same under a relative 1e-14 perturbation of every entry of A."""
+    from ridelab.analysis import state_covariance
+    from ridelab.errors import NumericallyMarginalError
+    sd = dataclasses.replace(params.seat_driver, seat_stiffness_n_per_m=1e-6,
+                             seat_damping_ns_per_m=0.0)
+    cl = Passive().closed_loop(driver_seat_half_car(dataclasses.replace(params, seat_driver=sd)))
+    with pytest.raises(NumericallyMarginalError, match="numerically marginal") as err:
+        state_covariance(cl)
+    assert abs(err.value.value) <= err.value.band
+    rng = np.random.default_rng(5)
+    from ridelab.numerics.stability import stability_class
+    for _ in range(5):
+        A = cl.A * (1 + 1e-14 * rng.standard_normal(cl.A.shape))
+        assert stability_class(A)[0] == "marginal"
 
 
 def test_pade_is_the_second_order_approximant():

@@ -18,19 +18,20 @@ import scipy.linalg as sla
 from ..errors import ModelStructureError, SolverError
 from ..models import signals as S
 from ..models.statespace import NamedStateSpace
+from ..numerics.stability import require_hurwitz
 
 #: Relative residual above which a Lyapunov/Sylvester solution is rejected.
 LYAPUNOV_RTOL = 1e-8
 
 
 def _check_hurwitz(A: np.ndarray, what: str = "system") -> None:
-    eig = np.linalg.eigvals(A)
-    worst = eig.real.max()
-    if not worst < 0:
-        raise ModelStructureError(
-            f"the {what} is not asymptotically stable (largest real part of an eigenvalue "
-            f"{worst:.3g}); a stationary covariance does not exist. A paper-form model has a "
-            f"double zero eigenvalue (the hidden mode of x10): use the minimal model.")
+    """Asymptotic stability decided beyond the rounding band of the eigenvalues
+    (:func:`ridelab.numerics.stability.require_hurwitz`): ModelStructureError if unstable,
+    NumericallyMarginalError if a mode lies within its band of the imaginary axis (an
+    undamped mode, or one damped below what double precision resolves)."""
+    require_hurwitz(A, what, advice=(
+        "; a stationary covariance does not exist. A paper-form model has a double zero "
+        "eigenvalue (the hidden mode of x10): use the minimal model."))
 
 
 def solve_sylvester_checked(A: np.ndarray, Q: np.ndarray) -> np.ndarray:

@@ -41,9 +41,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import scipy.linalg as sla
 
 from ..errors import ParameterError, SolverError
+from ..numerics.riccati import dare
 from .model import EstimationModel
 
 JOSEPH_FORMS = ("expanded", "product")
@@ -64,17 +64,13 @@ def steady_state_gain(model: EstimationModel, R: np.ndarray | None = None
     """Steady-state filter gain L (n, p) and prior/posterior covariances of the model.
 
     P_prior solves the filter DARE P = Phi (P - P H^T (H P H^T + R)^-1 H P) Phi^T + Qd
-    (scipy ``solve_discrete_are`` on the dual problem, residual checked);
+    (:func:`ridelab.numerics.riccati.dare` on the dual problem, residual checked);
     L = P_prior H^T (H P_prior H^T + R)^-1 and P_post = (I - L H) P_prior. python-control's
     ``dlqe`` returns the predictor gain Phi L and the same P_prior.
     """
     R = model.R if R is None else np.asarray(R, float)
     Phi, H, Q = model.Phi, model.H, model.Qd
-    try:
-        P = sla.solve_discrete_are(Phi.T, H.T, Q, R)
-    except (np.linalg.LinAlgError, ValueError) as exc:
-        raise SolverError(f"the filter Riccati equation has no solution: {exc}",
-                          status="failed") from exc
+    P = dare(Phi.T, H.T, Q, R, what="filter Riccati")
     P = 0.5 * (P + P.T)
     S = H @ P @ H.T + R
     L = np.linalg.solve(S, H @ P).T
