@@ -1,7 +1,80 @@
+"""Shared fixtures, and the markers of the suite (registered in pyproject.toml):
+
+``numerics``  the answer depends on floating-point linear algebra (designs, Riccati and
+              Lyapunov solutions, structure tests, filters, simulations, metrics, models,
+              tuning). ``.ci/run`` runs this subset again under other OpenBLAS kernels
+              (OPENBLAS_CORETYPE). Every test module is in it except those named in
+              NOT_NUMERICS below: a new module of numerical tests needs no edit here; a new
+              module of plumbing tests (CLI, report layout, packaging) is added to NOT_NUMERICS.
+``slow``      more than a few seconds (above ~2.5 s on a 2-core machine, measured with
+              ``pytest --durations=40``): the tests named in SLOW and every test that uses a
+              fixture named in SLOW_FIXTURES. ``-m "not slow"`` leaves them out.
+``browser``   opens the HTML report in Debian's chromium (set in test_html_report.py).
+"""
+
+from pathlib import Path
+
 import pytest
 
 from ridelab.models import driver_seat_half_car
 from ridelab.params import paper_parameters
+
+TESTS = Path(__file__).resolve().parent
+
+#: Test modules outside the numerics subset: command-line plumbing, report and HTML layout,
+#: plotting, file formats, the README and the packaging/layering checks.
+NOT_NUMERICS = frozenset({
+    "test_cli", "test_dependencies", "test_html_report", "test_layers", "test_params",
+    "test_plotting", "test_readme", "test_report", "test_storage",
+})
+
+#: Slow tests, as "module.py::function" (every parametrized case of the function is slow).
+SLOW = frozenset({
+    "test_cli.py::test_reproduce_writes_report",
+    "test_compiled_akf.py::test_kernel_compiles_uncached_where_numba_cannot_cache",
+    "test_iso2631.py::test_weighted_exact_psd_equals_weighted_rms_of_long_simulations",
+    "test_l2.py::test_riccati_lower_bound_at_x_blowup",
+    "test_l2.py::test_riccati_random_weightings_verify",
+    "test_optimal.py::test_no_l2_design_beats_the_bound",
+    "test_tuning.py::test_interrupted_and_resumed_run_equals_uninterrupted",
+    "test_tuning.py::test_same_seed_same_result_serial_processes_and_dask",
+})
+
+#: Fixtures that take more than a few seconds to build; the tests that use them are slow.
+SLOW_FIXTURES = frozenset({
+    "quick_report",   # ``reproduce --quick`` (test_report.py, test_html_report.py): ~12 s
+    "random_lmi",     # five random weightings solved by the LMI route (test_l2.py): ~7 s
+})
+
+
+def _check_lists(items):
+    """A name in the lists above that no longer exists is an error, not a silent no-op."""
+    missing = [f"{m}.py" for m in sorted(NOT_NUMERICS) if not (TESTS / f"{m}.py").exists()]
+    modules = {item.module.__name__.rpartition(".")[2]: item.module
+               for item in items if getattr(item, "module", None) is not None}
+    for entry in sorted(SLOW):
+        file, _, func = entry.partition("::")
+        if not (TESTS / file).exists():
+            missing.append(entry)
+        elif file[:-3] in modules and not hasattr(modules[file[:-3]], func):
+            missing.append(entry)
+    if missing:
+        raise pytest.UsageError("tests/conftest.py names tests that do not exist (update "
+                                "NOT_NUMERICS / SLOW): " + ", ".join(missing))
+
+
+@pytest.hookimpl(tryfirst=True)   # before -m/-k deselect on the markers
+def pytest_collection_modifyitems(config, items):
+    _check_lists(items)
+    for item in items:
+        path = Path(str(item.path))
+        module = path.stem
+        if module.startswith("test_") and module not in NOT_NUMERICS:
+            item.add_marker(pytest.mark.numerics)
+        func = getattr(item, "originalname", None) or item.name
+        if f"{path.name}::{func}" in SLOW or SLOW_FIXTURES & set(
+                getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.slow)
 
 
 @pytest.fixture(scope="session")
