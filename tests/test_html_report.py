@@ -15,11 +15,16 @@ How errors are detected (two independent channels, both must be clean):
 Negative controls run the same checks on the report with one image corrupted and a script
 error injected, and on the figure screenshot with the images blanked: the checks must catch
 them, so a check that could never fail is itself caught.
+
+The three browser tests are marked ``browser``. Without chromium on PATH they are skipped with
+the install command as the reason; with RIDELAB_REQUIRE_BROWSER=1 (``.ci/run`` sets it) they
+run and fail instead.
 """
 
 import base64
 import io
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -31,6 +36,9 @@ from PIL import Image
 from ridelab.paper import report as report_mod
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+INSTALL_CHROMIUM = "apt-get install -y chromium"
+#: Set to 1 where the browser tests must run (CI): a missing chromium is then a failure.
+REQUIRE_BROWSER = os.environ.get("RIDELAB_REQUIRE_BROWSER", "") not in ("", "0")
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync",
          "--hide-scrollbars", "--mute-audio"]
@@ -71,8 +79,19 @@ def quick_report(tmp_path_factory):
     return out
 
 
+def browser(test):
+    """Mark a test that opens a page in chromium; skip it when chromium is not on PATH,
+    unless RIDELAB_REQUIRE_BROWSER is set (then _chromium's assertion fails the test)."""
+    test = pytest.mark.browser(test)
+    if CHROMIUM is None and not REQUIRE_BROWSER:
+        reason = f"needs Debian's chromium on PATH: {INSTALL_CHROMIUM}"
+        test = pytest.mark.skip(reason=reason)(test)
+    return test
+
+
 def _chromium(args, tmp_path, timeout=90):
-    assert CHROMIUM, "Debian's chromium is required (apt-get install -y chromium)"
+    assert CHROMIUM, (f"Debian's chromium is not on PATH and RIDELAB_REQUIRE_BROWSER is set: "
+                      f"{INSTALL_CHROMIUM}")
     profile = tmp_path / f"profile-{len(list(tmp_path.glob('profile-*')))}"
     cmd = [CHROMIUM, *FLAGS, f"--user-data-dir={profile}", *args]
     return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
@@ -113,6 +132,7 @@ def test_html_is_self_contained(quick_report):
         assert img.format == "PNG" and img.size[0] > 200
 
 
+@browser
 def test_report_opens_in_a_browser_without_errors(quick_report, tmp_path):
     page = tmp_path / "probed.html"
     page.write_text(_with_head((quick_report / "report.html").read_text(), PROBE))
@@ -123,6 +143,7 @@ def test_report_opens_in_a_browser_without_errors(quick_report, tmp_path):
     assert _console_errors(console) == [], console
 
 
+@browser
 def test_negative_control_the_checks_catch_a_broken_image_and_a_js_error(quick_report,
                                                                          tmp_path):
     html = (quick_report / "report.html").read_text()
@@ -155,6 +176,7 @@ def _screenshot(html: str, tmp_path, name: str):
     return shot
 
 
+@browser
 def test_screenshot_shows_the_figures_and_a_blank_control_does_not(quick_report, tmp_path):
     html = (quick_report / "report.html").read_text()
     shot = _screenshot(html, tmp_path, "figures")
