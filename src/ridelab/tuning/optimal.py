@@ -34,7 +34,10 @@ phase-1 value (the best achievable worst constraint ratio) is the evidence.
 
 Verification (independent): the same problem as an SDP in (P, Y) with Schur complements
 [[s_k, c_k P + d_k Y], [(c_k P + d_k Y)', P]] >= 0 (CVXPY + Clarabel), on the same scaled data;
-:func:`verify_by_sdp` returns its tau and its K = Y P^-1 evaluated by Lyapunov.
+:func:`verify_by_sdp` returns its tau and its K = Y P^-1 evaluated by Lyapunov. The solver's
+status is recorded, not trusted: "optimal" and "optimal_inaccurate" answers are accepted only
+through :func:`certify_sdp_solution` (the gain achieves the claimed value and meets the
+bounds by a Lyapunov solve; the value is not below the certified dual bound).
 
 Scaling: states by the passive RMS of each state (x = T x_s), forces by 1 kN. Signals must be
 outputs of the Padé plant without direct road-noise feedthrough.
@@ -308,11 +311,74 @@ def solve_minimax(sp: ScaledProblem, max_iter: int = 300, ftol: float = 1e-12) -
                          info={"slsqp_message": str(res.message), "dual_value_tau": float(g)})
 
 
-def verify_by_sdp(sp: ScaledProblem, solver: str = "CLARABEL") -> dict[str, Any]:
-    """The same problem as an SDP in (P, Y = K P) (independent of the LQR route).
+#: Stopping tolerance of the covariance SDP (Clarabel's tol_feas, tol_gap_abs, tol_gap_rel).
+#: Measured floor of this 22-state SDP in double precision: the iterations stall (step 0)
+#: at gap 5.8e-7, primal residual 6e-8, dual residual 1.8e-8 (P has condition ~3e9 at the
+#: optimum), and Clarabel stops "AlmostSolved" (optimal_inaccurate) there on every BLAS
+#: kernel. Asking for the floor instead (1e-6) gives "optimal" but after twice the iterations
+#: (12 s vs 7 s) at a point whose recovered gain is farther from the SDP value (7.8e-4 vs
+#: 5.9e-4): the stall point is the better answer, so Clarabel's default 1e-8 is kept and the
+#: answer is accepted by :func:`certify_sdp_solution`, never by the status.
+SDP_SOLVER_TOL = 1e-8
+#: Relative tolerance of the SDP certificate on RMS ratios. The certificate evaluates the
+#: SDP's own gain K = Y P^-1 by a Lyapunov solve (exact for that K); K is recovered through
+#: P^-1 with cond(P) ~ 3e9, so a residual at the solver's reduced ("AlmostSolved") accuracy,
+#: 1e-4 relative, moves the recovered variances by a few 1e-4 (measured on four BLAS kernels
+#: and solver tolerances 1e-6 .. 1e-8: constraints <= 1.7e-4, objective vs the SDP value
+#: <= 8.1e-4 in RMS ratio, not shrinking with the solver tolerance). 1e-3 bounds that
+#: recovery error; a wrong answer (a gain that breaks a bound, a value below the certified
+#: dual bound) misses by far more.
+SDP_CERT_RTOL = 1e-3
 
-    Returns ``ratio`` = sqrt(tau_sdp), the SDP's gain evaluated by Lyapunov (its actual worst
-    objective ratio and constraint ratios), status and solve time."""
+
+def certify_sdp_solution(sp: ScaledProblem, P: np.ndarray, Y: np.ndarray, tau: float,
+                         rtol: float = SDP_CERT_RTOL,
+                         lower_bound: float | None = None) -> dict[str, Any]:
+    """Independent check of an answer (P, Y, tau) of the covariance SDP; raises
+    :class:`SolverError` (status of the failed check) otherwise.
+
+    * P > 0 numerically (lambda_min > n eps ||P||), so K = Y P^-1 is defined;
+    * K stabilises the plant and its covariance, by a Lyapunov solve (not by the SDP),
+      gives every constraint ratio RMS/bound <= 1 + rtol and a worst objective ratio
+      <= sqrt(tau) (1 + rtol): the SDP's claimed value is achieved by its own gain;
+    * with ``lower_bound`` (the certified Lagrange-dual bound of :func:`solve_minimax`):
+      sqrt(tau) >= lower_bound (1 - rtol), the SDP may not claim less than a proven bound.
+    """
+    P = 0.5 * (P + P.T)
+    pe = np.linalg.eigvalsh(P)
+    if not pe[0] > P.shape[0] * np.finfo(float).eps * max(pe[-1], 0.0):
+        raise SolverError(f"certificate failed: P is not positive definite (smallest "
+                          f"eigenvalue {pe[0]:.3g})", status="p_not_pd")
+    Ks = np.linalg.solve(P.T, Y.T).T                     # K = Y P^-1
+    try:
+        vo, vc = normalised_variances(sp, Ks)
+    except (ModelStructureError, SolverError) as err:
+        raise SolverError(f"certificate failed: the SDP gain is not a stabilising design "
+                          f"({err})", status="gain_not_stabilising") from None
+    ratio = float(np.sqrt(max(tau, 0.0)))
+    out = {"Ks": Ks, "p_min_eig_rel": float(pe[0] / pe[-1]), "cert_rtol": rtol,
+           "gain_primal_ratio": float(np.sqrt(vo.max())),
+           "gain_constraint_ratio_max": float(np.sqrt(vc.max())) if vc.size else None}
+    if vc.size and out["gain_constraint_ratio_max"] > 1.0 + rtol:
+        raise SolverError(f"certificate failed: the SDP gain breaks a constraint (ratio "
+                          f"{out['gain_constraint_ratio_max']:.6g})", status="constraint_broken")
+    if out["gain_primal_ratio"] > ratio * (1.0 + rtol):
+        raise SolverError(f"certificate failed: the SDP gain reaches "
+                          f"{out['gain_primal_ratio']:.6g}, not the claimed {ratio:.6g}",
+                          status="value_not_achieved")
+    if lower_bound is not None:
+        out["lower_bound"] = float(lower_bound)
+        if ratio < lower_bound * (1.0 - rtol):
+            raise SolverError(f"certificate failed: the SDP value {ratio:.6g} is below the "
+                              f"certified lower bound {lower_bound:.6g}",
+                              status="below_dual_bound")
+    return out
+
+
+def _solve_covariance_sdp(sp: ScaledProblem, solver: str, tol: float):
+    """(status, P, Y, tau, solve time [s]) of the covariance SDP."""
+    import warnings
+
     import cvxpy as cp
     n, m = sp.B2.shape
     P = cp.Variable((n, n), symmetric=True)
@@ -329,28 +395,42 @@ def verify_by_sdp(sp: ScaledProblem, solver: str = "CLARABEL") -> dict[str, Any]
         cons.append(cp.bmat([[s, M], [M.T, P]]) >> 0)
         cons.append(s[0, 0] <= tau if is_obj else s[0, 0] <= 1.0)
     prob = cp.Problem(cp.Minimize(tau), cons)
+    kw = dict(tol_feas=tol, tol_gap_abs=tol, tol_gap_rel=tol) if solver == "CLARABEL" else {}
     t0 = time.perf_counter()
-    import warnings
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")          # "may be inaccurate": status is reported
+        warnings.simplefilter("ignore")          # "may be inaccurate": the answer is certified
         try:
-            prob.solve(solver=solver)
+            prob.solve(solver=solver, **kw)
         except cp.error.SolverError as err:
             raise SolverError(f"the covariance SDP failed: {err}", status="solver_error") from None
-    dt = time.perf_counter() - t0
-    if prob.status not in ("optimal", "optimal_inaccurate"):
-        raise SolverError("the covariance SDP did not solve", status=prob.status)
-    Pv, Yv = P.value, Y.value
-    Ks = np.linalg.solve(Pv.T, Yv.T).T                     # K = Y P^-1
-    out = {"status": prob.status, "ratio": float(np.sqrt(max(tau.value, 0.0))),
-           "solve_time_s": dt, "solver": solver}
+    return str(prob.status), P.value, Y.value, tau.value, time.perf_counter() - t0
+
+
+def verify_by_sdp(sp: ScaledProblem, solver: str = "CLARABEL",
+                  lower_bound: float | None = None, tol: float = SDP_SOLVER_TOL) -> dict[str, Any]:
+    """The same problem as an SDP in (P, Y = K P) (independent of the LQR route).
+
+    Returns ``ratio`` = sqrt(tau_sdp), the SDP's gain evaluated by Lyapunov (its actual worst
+    objective ratio and constraint ratios), status and solve time. Solved at ``tol``
+    (:data:`SDP_SOLVER_TOL`; the solver stops at its floor, see there). Accepted: status
+    "optimal" or "optimal_inaccurate" AND :func:`certify_sdp_solution` passes
+    (``lower_bound``: a certified dual bound to check the value against); the status is
+    recorded (``status``), the acceptance is the certificate (``accepted_by``). Any other
+    status, or a failed certificate, raises :class:`SolverError` with the solver's status.
+    """
+    status, Pv, Yv, tau, dt = _solve_covariance_sdp(sp, solver, tol)
+    if status not in ("optimal", "optimal_inaccurate") or Pv is None or Yv is None \
+            or tau is None:
+        raise SolverError("the covariance SDP did not solve", status=status)
     try:
-        vo, vc = normalised_variances(sp, Ks)
-        out.update(gain_primal_ratio=float(np.sqrt(vo.max())),
-                   gain_constraint_ratio_max=float(np.sqrt(vc.max())) if vc.size else None,
-                   Ks=Ks)
-    except (ModelStructureError, SolverError) as err:
-        out.update(gain_primal_ratio=None, gain_error=str(err), Ks=Ks)
+        cert = certify_sdp_solution(sp, Pv, Yv, float(tau), lower_bound=lower_bound)
+    except SolverError as err:
+        raise SolverError(f"the covariance SDP answer failed its certificate: {err}",
+                          status=status) from None
+    out = {"status": status, "ratio": float(np.sqrt(max(tau, 0.0))), "solve_time_s": dt,
+           "solver": solver, "solver_tol": tol,
+           "accepted_by": "lyapunov_gain" + ("+dual_bound" if lower_bound is not None else "")}
+    out.update(cert)
     return out
 
 
@@ -496,7 +576,7 @@ class OptimalDesign:
                     iterations=res.iterations, solver_status=res.status,
                     passive_rms=passive)
         if self.verify:
-            v = verify_by_sdp(sp)
+            v = verify_by_sdp(sp, lower_bound=bound)
             v.pop("Ks", None)
             info["sdp"] = v
         info["solve_time_s"] = time.perf_counter() - t0
@@ -514,4 +594,5 @@ class OptimalDesign:
 
 __all__ = ["OptimalDesign", "OptimalResult", "GROUPS", "expand_signals", "parse_constraints",
            "scaled_problem", "solve_minimax", "verify_by_sdp", "weighted_lqr", "ScaledProblem",
-           "MinimaxResult", "normalised_variances"]
+           "MinimaxResult", "normalised_variances", "certify_sdp_solution", "SDP_SOLVER_TOL",
+           "SDP_CERT_RTOL"]
