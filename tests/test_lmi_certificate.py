@@ -1,0 +1,230 @@
+"""A solver's status is recorded, never trusted: the LMI (54) and the covariance SDP accept
+"optimal" and "optimal_inaccurate" answers only through an independent certificate, and raise
+SolverError (with the solver's status) when the certificate fails or there is no answer."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ridelab.controllers import hinf_lmi
+from ridelab.controllers.hinf_lmi import LMI_SOLVER_TOL, hinf_state_feedback_lmi
+from ridelab.controllers.hinf_riccati import hinf_gamma_riccati
+from ridelab.controllers.l2 import L2GainDesign
+from ridelab.errors import SolverError
+from ridelab.tuning import optimal
+from ridelab.tuning.optimal import (OptimalDesign, SDP_CERT_RTOL, scaled_problem,
+                                    solve_minimax, verify_by_sdp)
+
+REAL_LMI_SOLVE = hinf_lmi._solve
+REAL_SDP_SOLVE = optimal._solve_covariance_sdp
+
+
+@pytest.fixture(scope="module")
+def data(plant):
+    """(A, B1, B2, C1, D12) of the paper's L2 problem (quadratic reading of eq 55)."""
+    return L2GainDesign().problem(plant)
+
+
+@pytest.fixture(scope="module")
+def riccati(data):
+    return hinf_gamma_riccati(*data)
+
+
+@pytest.fixture(scope="module")
+def lmi(data):
+    return hinf_state_feedback_lmi(*data, check_structure=False)
+
+
+def _relabel(status, edit=None, eps_rel=None):
+    """A stand-in for the LMI solve: the real Clarabel answer (at ``eps_rel`` if given),
+    optionally edited, reported with ``status``."""
+    def solve(d, solver, tol):
+        _, Z, W, g, stats = REAL_LMI_SOLVE(d, solver, tol if eps_rel is None else eps_rel)
+        if edit is not None:
+            Z, W, g = edit(Z, W, g)
+        return status, Z, W, g, stats
+    return solve
+
+
+# -- LMI (54) -------------------------------------------------------------------------------
+def test_lmi_records_status_and_certificate(lmi):
+    assert lmi.info["solver_status"] == lmi.status == "optimal"
+    assert lmi.info["accepted_by"] == "lmi54_residual+hinf_norm"
+    cert = lmi.info["certificate"]
+    assert cert["lmi_max_eig_scaled"] <= LMI_SOLVER_TOL
+    assert cert["max_real_pole"] < 0
+    # the certificate's own bound: the independent H-inf norm does not exceed gamma(1 + tol)
+    assert cert["hinf_norm"] <= lmi.gamma * (1 + LMI_SOLVER_TOL)
+
+
+def test_inaccurate_answer_that_verifies_is_accepted(data, lmi, monkeypatch):
+    # the true answer with the status Clarabel gives on some BLAS kernels
+    monkeypatch.setattr(hinf_lmi, "_solve", _relabel("optimal_inaccurate"))
+    res = hinf_state_feedback_lmi(*data, check_structure=False)
+    assert res.status == res.info["solver_status"] == "optimal_inaccurate"
+    assert res.info["accepted_by"] == "lmi54_residual+hinf_norm"
+    # the same point as the "optimal" solve: Clarabel is deterministic on the same data, so
+    # gamma agrees to rounding (64 ulp)
+    assert res.gamma == pytest.approx(lmi.gamma, rel=64 * np.finfo(float).eps)
+
+
+def test_loose_clarabel_answer_is_certified_as_an_achieved_bound(data, riccati, monkeypatch):
+    """Clarabel stopped at 1e-4: a genuinely inexact interior point, reported inaccurate.
+    It is accepted because the certificate (at the full tolerance sqrt(eps)) holds: its
+    gamma is an achieved L2 gain, so it is above the Riccati lower bound (up to the
+    certificate's tolerance) and above the infimum by about the loose tolerance."""
+    loose = 1e-4
+    monkeypatch.setattr(hinf_lmi, "_solve", _relabel("optimal_inaccurate", eps_rel=loose))
+    res = hinf_state_feedback_lmi(*data, check_structure=False)
+    assert res.info["solver_status"] == "optimal_inaccurate"
+    cert = res.info["certificate"]
+    assert cert["hinf_norm"] <= res.gamma * (1 + LMI_SOLVER_TOL)
+    assert res.gamma >= riccati.gamma_lower / (1 + LMI_SOLVER_TOL)
+    # a stop at absolute gap 1e-4 on gamma_scaled (~0.013) leaves gamma at most
+    # loose / gamma_scaled above the optimum, plus the dual-residual term (see below)
+    zs, ws, gs = res.info["Z_scaled"], res.info["W_scaled"], res.info["gamma_scaled"]
+    bound = loose * (1 + np.linalg.norm(zs) + np.linalg.norm(ws)) / gs
+    assert res.gamma <= riccati.gamma_min * (1 + bound)
+
+
+def test_inaccurate_answer_with_a_false_gamma_is_rejected(data, monkeypatch):
+    # gamma 0.1 % below the answer: the closed loop's H-inf norm exceeds it by 1e-3, five
+    # decades above the certificate's tolerance sqrt(eps)
+    monkeypatch.setattr(hinf_lmi, "_solve",
+                        _relabel("optimal_inaccurate", lambda Z, W, g: (Z, W, g * (1 - 1e-3))))
+    with pytest.raises(SolverError, match="exceeds gamma") as exc:
+        hinf_state_feedback_lmi(*data, check_structure=False)
+    assert exc.value.status == "optimal_inaccurate"
+
+
+def test_inaccurate_answer_with_an_indefinite_z_is_rejected(data, monkeypatch):
+    def shift(Z, W, g):   # move Z's smallest eigenvalue to minus itself
+        lam = np.linalg.eigvalsh(0.5 * (Z + Z.T))[0]
+        return Z - 2 * lam * np.eye(Z.shape[0]), W, g
+    monkeypatch.setattr(hinf_lmi, "_solve", _relabel("optimal_inaccurate", shift))
+    with pytest.raises(SolverError, match="not positive definite") as exc:
+        hinf_state_feedback_lmi(*data, check_structure=False)
+    assert exc.value.status == "optimal_inaccurate"
+
+
+def test_inaccurate_answer_violating_the_lmi_is_rejected(data, monkeypatch):
+    # doubling W adds B2 W + W' B2' (a term of the residual's scale) to the tight block: the
+    # LMI's largest eigenvalue becomes a sizeable fraction of the scale, >> sqrt(eps)
+    monkeypatch.setattr(hinf_lmi, "_solve",
+                        _relabel("optimal_inaccurate", lambda Z, W, g: (Z, 2 * W, g)))
+    with pytest.raises(SolverError, match=r"LMI \(54\) is violated") as exc:
+        hinf_state_feedback_lmi(*data, check_structure=False)
+    assert exc.value.status == "optimal_inaccurate"
+
+
+def test_optimal_status_does_not_bypass_the_certificate(data, monkeypatch):
+    monkeypatch.setattr(hinf_lmi, "_solve",
+                        _relabel("optimal", lambda Z, W, g: (Z, W, g * (1 - 1e-3))))
+    with pytest.raises(SolverError, match="certificate failed") as exc:
+        hinf_state_feedback_lmi(*data, check_structure=False)
+    assert exc.value.status == "optimal"
+
+
+def test_infeasible_still_raises(data, monkeypatch):
+    monkeypatch.setattr(hinf_lmi, "_solve",
+                        lambda d, solver, tol: ("infeasible", None, None, None, {}))
+    with pytest.raises(SolverError) as exc:
+        hinf_state_feedback_lmi(*data, check_structure=False)
+    assert exc.value.status == "infeasible"
+
+
+def test_unstabilisable_plant_without_the_structure_check_raises():
+    # mode at +1 not reachable from u: no (Z, W, gamma) satisfies (54); whatever Clarabel
+    # says, no answer can pass the certificate
+    A = np.array([[1.0, 0.0], [0.0, -1.0]])
+    B1, B2 = np.array([[1.0], [1.0]]), np.array([[0.0], [1.0]])
+    C1, D12 = np.array([[1.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]])
+    with pytest.raises(SolverError) as exc:
+        hinf_state_feedback_lmi(A, B1, B2, C1, D12, check_structure=False)
+    assert exc.value.status != "optimal"
+
+
+def test_lmi_gamma_equals_riccati_gamma_min(lmi, riccati):
+    """Both are the infimum of (54). Lower side: the certificate proves gamma (1 + tol) >=
+    ||T_K||_inf >= gamma_inf >= gamma_lower (certified Riccati bound). Upper side: Clarabel
+    stops with absolute gap tol on gamma_scaled and dual residual tol relative; by weak
+    duality the optimum is above gamma_scaled - tol (1 + ||Z_s||_F + ||W_s||_F), so gamma is
+    above the infimum by at most that over gamma_scaled; the Riccati bracket adds its 1e-7."""
+    tol = lmi.info["solver_tol"]
+    assert tol == LMI_SOLVER_TOL
+    assert lmi.gamma >= riccati.gamma_lower / (1 + tol)
+    zs, ws, gs = lmi.info["Z_scaled"], lmi.info["W_scaled"], lmi.info["gamma_scaled"]
+    bound = tol * (1 + np.linalg.norm(zs) + np.linalg.norm(ws)) / gs + 1e-7
+    assert lmi.gamma <= riccati.gamma_min * (1 + bound)
+
+
+# -- covariance SDP of the optimal designer -------------------------------------------------
+@pytest.fixture(scope="module")
+def sdp_case(plant):
+    """Scaled problem (driver RMS subject to vehicle <= passive and the paper's forces), its
+    certified dual bound and one real Clarabel answer (status, P, Y, tau, time)."""
+    obj, cons, _ = OptimalDesign("driver", "passive",
+                                 "vehicle<=passive,force<=265.79,390.68")._resolve(plant)
+    sp = scaled_problem(plant, obj, cons)
+    bound = solve_minimax(sp).dual_bound
+    return sp, bound, REAL_SDP_SOLVE(sp, "CLARABEL", optimal.SDP_SOLVER_TOL)
+
+
+def _sdp_answer(case, status, edit=None):
+    _, P, Y, tau, dt = case
+    if edit is not None:
+        P, Y, tau = edit(P, Y, tau)
+    return lambda sp, solver, tol: (status, P, Y, tau, dt)
+
+
+def test_sdp_inaccurate_answer_that_verifies_is_accepted(sdp_case, monkeypatch):
+    sp, bound, case = sdp_case
+    monkeypatch.setattr(optimal, "_solve_covariance_sdp", _sdp_answer(case, "optimal_inaccurate"))
+    v = verify_by_sdp(sp, lower_bound=bound)
+    assert v["status"] == "optimal_inaccurate"
+    assert v["accepted_by"] == "lyapunov_gain+dual_bound"
+    # what the certificate guarantees, restated: the Lyapunov-evaluated gain meets the
+    # bounds and the claimed value within SDP_CERT_RTOL, and the value is not below the bound
+    assert v["gain_constraint_ratio_max"] <= 1 + SDP_CERT_RTOL
+    assert v["gain_primal_ratio"] <= v["ratio"] * (1 + SDP_CERT_RTOL)
+    assert v["ratio"] >= bound * (1 - SDP_CERT_RTOL)
+
+
+def test_sdp_answer_below_the_dual_bound_is_rejected(sdp_case, monkeypatch):
+    # tau 1 % low: sqrt(tau) is 0.5 % below the certified bound and below what its gain
+    # reaches, five times the certificate's tolerance
+    sp, bound, case = sdp_case
+    monkeypatch.setattr(optimal, "_solve_covariance_sdp", _sdp_answer(
+        case, "optimal_inaccurate", lambda P, Y, t: (P, Y, 0.99 * t)))
+    with pytest.raises(SolverError, match="certificate") as exc:
+        verify_by_sdp(sp, lower_bound=bound)
+    assert exc.value.status == "optimal_inaccurate"
+
+
+def test_sdp_answer_whose_gain_breaks_the_claim_is_rejected(sdp_case, monkeypatch):
+    # Y = 0 is the passive gain: worst driver ratio 1, not the claimed ~0.43
+    sp, bound, case = sdp_case
+    monkeypatch.setattr(optimal, "_solve_covariance_sdp", _sdp_answer(
+        case, "optimal_inaccurate", lambda P, Y, t: (P, 0 * Y, t)))
+    with pytest.raises(SolverError, match="not the claimed") as exc:
+        verify_by_sdp(sp)
+    assert exc.value.status == "optimal_inaccurate"
+
+
+def test_sdp_answer_with_an_indefinite_p_is_rejected(sdp_case, monkeypatch):
+    sp, bound, case = sdp_case
+    monkeypatch.setattr(optimal, "_solve_covariance_sdp", _sdp_answer(
+        case, "optimal", lambda P, Y, t: (-P, Y, t)))
+    with pytest.raises(SolverError, match="not positive definite") as exc:
+        verify_by_sdp(sp)
+    assert exc.value.status == "optimal"
+
+
+def test_sdp_infeasible_still_raises(sdp_case, monkeypatch):
+    sp, bound, _ = sdp_case
+    monkeypatch.setattr(optimal, "_solve_covariance_sdp",
+                        lambda sp, solver, tol: ("infeasible", None, None, None, 0.0))
+    with pytest.raises(SolverError) as exc:
+        verify_by_sdp(sp, lower_bound=bound)
+    assert exc.value.status == "infeasible"
