@@ -88,32 +88,26 @@ def test_loose_clarabel_answer_is_certified_as_an_achieved_bound(data, riccati, 
     assert res.gamma <= riccati.gamma_min * (1 + bound)
 
 
-def test_inaccurate_answer_with_a_false_gamma_is_rejected(data, monkeypatch):
-    # gamma 0.1 % below the answer: the closed loop's H-inf norm exceeds it by 1e-3, five
-    # decades above the certificate's tolerance sqrt(eps)
-    monkeypatch.setattr(hinf_lmi, "_solve",
-                        _relabel("optimal_inaccurate", lambda Z, W, g: (Z, W, g * (1 - 1e-3))))
-    with pytest.raises(SolverError, match="exceeds gamma") as exc:
-        hinf_state_feedback_lmi(*data, check_structure=False)
-    assert exc.value.status == "optimal_inaccurate"
+def _shift_z(Z, W, g):
+    """Z with its smallest eigenvalue moved to minus itself (indefinite)."""
+    lam = np.linalg.eigvalsh(0.5 * (Z + Z.T))[0]
+    return Z - 2 * lam * np.eye(Z.shape[0]), W, g
 
 
-def test_inaccurate_answer_with_an_indefinite_z_is_rejected(data, monkeypatch):
-    def shift(Z, W, g):   # move Z's smallest eigenvalue to minus itself
-        lam = np.linalg.eigvalsh(0.5 * (Z + Z.T))[0]
-        return Z - 2 * lam * np.eye(Z.shape[0]), W, g
-    monkeypatch.setattr(hinf_lmi, "_solve", _relabel("optimal_inaccurate", shift))
-    with pytest.raises(SolverError, match="not positive definite") as exc:
-        hinf_state_feedback_lmi(*data, check_structure=False)
-    assert exc.value.status == "optimal_inaccurate"
+#: Perturbed answers and the check that must refuse each one:
+#: gamma 0.1 % low -> the closed loop's H-inf norm exceeds it by 1e-3, five decades above
+#: the certificate's tolerance sqrt(eps); Z made indefinite -> the Z > 0 test; W doubled ->
+#: adds B2 W + W' B2' (a term of the residual's scale) to the tight block, so the LMI's largest
+#: eigenvalue is a sizeable fraction of the scale, >> sqrt(eps).
+PERTURBED = [(lambda Z, W, g: (Z, W, g * (1 - 1e-3)), "exceeds gamma"),
+             (_shift_z, "not positive definite"),
+             (lambda Z, W, g: (Z, 2 * W, g), r"LMI \(54\) is violated")]
 
 
-def test_inaccurate_answer_violating_the_lmi_is_rejected(data, monkeypatch):
-    # doubling W adds B2 W + W' B2' (a term of the residual's scale) to the tight block: the
-    # LMI's largest eigenvalue becomes a sizeable fraction of the scale, >> sqrt(eps)
-    monkeypatch.setattr(hinf_lmi, "_solve",
-                        _relabel("optimal_inaccurate", lambda Z, W, g: (Z, 2 * W, g)))
-    with pytest.raises(SolverError, match=r"LMI \(54\) is violated") as exc:
+@pytest.mark.parametrize("edit, match", PERTURBED, ids=["gamma_low", "z_indefinite", "w_doubled"])
+def test_inaccurate_answer_that_does_not_verify_is_rejected(data, monkeypatch, edit, match):
+    monkeypatch.setattr(hinf_lmi, "_solve", _relabel("optimal_inaccurate", edit))
+    with pytest.raises(SolverError, match=match) as exc:
         hinf_state_feedback_lmi(*data, check_structure=False)
     assert exc.value.status == "optimal_inaccurate"
 
