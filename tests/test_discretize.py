@@ -14,8 +14,9 @@ import scipy.linalg as sla
 from scipy.integrate import solve_ivp
 
 from ridelab import Passive, half_car, state_covariance
-from ridelab.errors import ParameterError
+from ridelab.errors import ModelStructureError, ParameterError
 from ridelab.simulation import covariance_factor, discretize, van_loan_covariance
+from ridelab.simulation.discretize import FACTOR_RTOL, discrete_stationary_covariance
 
 DT = 0.01
 
@@ -121,15 +122,76 @@ def test_discrete_lyapunov_gives_continuous_covariance(plant, dt):
 
 
 def test_covariance_factor_reproduces_qd(plant):
+    """Square factor of every covariance, within its stated bias:
+    0 <= Q - L L^T <= tau D^2 with tau = FACTOR_RTOL lambda_max(R), R = D^-1 Q D^-1."""
     d = discretize(plant, DT)
+    n = plant.n_states
     L = covariance_factor(d.Qd)
-    assert L.shape[0] == plant.n_states and 1 <= L.shape[1] <= plant.n_states
-    assert _scaled_error(L @ L.T, d.Qd, d.Qd) < 1e-10
-    # A rank-one matrix gives one column.
+    assert L.shape == (n, n)
+    s = np.sqrt(np.diag(d.Qd))
+    R = d.Qd / np.outer(s, s)
+    tau = FACTOR_RTOL * np.linalg.eigvalsh(R).max()
+    E = (d.Qd - L @ L.T) / np.outer(s, s)                  # bias in correlation units
+    # rounding of eigh and the products: a few n eps lambda_max on top of the bias
+    rounding = 10 * n * np.finfo(float).eps * np.linalg.eigvalsh(R).max()
+    e = np.linalg.eigvalsh(0.5 * (E + E.T))
+    assert e.min() >= -rounding and e.max() <= tau + rounding, (e.min(), e.max(), tau)
+    assert np.abs(E).max() <= tau + rounding
+    # A rank-one matrix: still n columns; the direction is reproduced to its bias
+    # tau / (l + tau) relative, l = lambda_max.
     v = np.arange(1.0, 5.0)
     L1 = covariance_factor(np.outer(v, v))
-    assert L1.shape == (4, 1)
-    np.testing.assert_allclose(L1 @ L1.T, np.outer(v, v), rtol=1e-12)
+    assert L1.shape == (4, 4)
+    np.testing.assert_allclose(L1 @ L1.T, np.outer(v, v), rtol=2 * FACTOR_RTOL)
+    # Symmetric in the correlation scale and independent of the eigenvector basis: a
+    # rotation inside a cluster of equal eigenvalues (here the identity) changes nothing.
+    np.testing.assert_allclose(covariance_factor(np.eye(3) * 4.0), 2 * np.eye(3) / np.sqrt(
+        1 + FACTOR_RTOL), rtol=1e-15)
+
+
+def test_covariance_factor_is_continuous_where_rank_changes():
+    """Q(t) = v v^T + t w w^T: the numerical rank jumps at t ~ eps, the factor does not (its
+    Lipschitz constant in correlation units is 1/sqrt(tau))."""
+    v, w = np.array([1.0, 2.0, 0.5]), np.array([2.0, -1.0, 0.0])
+    L = [covariance_factor(np.outer(v, v) + t * np.outer(w, w)) for t in (0.0, 1e-17, 1e-15)]
+    for Lt in L:
+        assert Lt.shape == (3, 3)
+    tau = FACTOR_RTOL * np.linalg.eigvalsh(np.outer(v, v) / np.outer(np.abs(v), np.abs(v))).max()
+    # t = 1e-15 moves R by ~1e-15 in Frobenius norm (w w^T / (d d^T), entries <= 4): the
+    # factor moves by at most that / sqrt(tau) ~ 1e-10, times |v| for the scaling.
+    bound = 16 * 1e-15 / np.sqrt(tau) * np.linalg.norm(v)
+    assert np.linalg.norm(L[2] - L[0]) <= bound
+    assert np.linalg.norm(L[1] - L[0]) <= bound
+
+
+def test_covariance_factor_errors():
+    with pytest.raises(ParameterError, match="square"):
+        covariance_factor(np.ones((2, 3)))
+    with pytest.raises(ParameterError, match="finite"):
+        covariance_factor(np.array([[1.0, np.nan], [np.nan, 1.0]]))
+    with pytest.raises(ParameterError, match="semidefinite"):
+        covariance_factor(np.array([[1.0, 2.0], [2.0, 1.0]]))    # eigenvalues 3, -1
+    with pytest.raises(ParameterError, match="rtol"):
+        covariance_factor(np.eye(2), rtol=0.0)
+    assert covariance_factor(np.zeros((2, 2))).shape == (2, 2)
+
+
+def test_discrete_stationary_covariance_is_the_lyapunov_one(plant):
+    """P = sum Phi^k Qd Phi^kT (doubling) solves P = Phi P Phi^T + Qd and equals the
+    continuous P, to the Lyapunov solver's accuracy (1e-7 in correlation units, as above)."""
+    sys_ = Passive().closed_loop(plant)
+    d = discretize(sys_, DT)
+    P = discrete_stationary_covariance(d.Phi, d.Qd)
+    resid = P - d.Phi @ P @ d.Phi.T - d.Qd
+    # evaluating the residual rounds: within gamma_2n |Phi| |P| |Phi|^T + 2 u (|P| + |Qd|)
+    # (Higham eq 3.13, u = eps / 2); a 10 % error in P would leave a residual ~0.1.
+    u, n2 = np.finfo(float).eps / 2, 2 * P.shape[0]
+    allowed = (n2 * u / (1 - n2 * u) * np.abs(d.Phi) @ np.abs(P) @ np.abs(d.Phi).T
+               + 2 * u * (np.abs(P) + np.abs(d.Qd)))
+    assert np.all(np.abs(resid) <= 4 * allowed)      # 4: the sum's own rounding, a few u
+    assert _scaled_error(P, state_covariance(sys_), P) < 1e-7
+    with pytest.raises(ModelStructureError, match="Schur"):
+        discrete_stationary_covariance(np.array([[1.0]]), np.array([[1.0]]))
 
 
 def test_van_loan_integrates_a_scalar_exactly():

@@ -39,12 +39,25 @@ def test_packaged_example_is_labelled_synthetic_and_valid():
 
 
 def test_packaged_example_is_what_ridelab_generates(tmp_path, params):
-    # the shipped file is ridelab's own output: regenerating it gives the same numbers
+    # The shipped file is ridelab's own output: regenerating it gives the same numbers, by
+    # value, on any machine. Tolerance per value, the sum of
+    # * the printing: both files hold 6 significant digits, so two records closer than that
+    #   can still differ by one unit in the 6th digit, 10^(floor(log10|v|) - 5);
+    # * the record's reproducibility across BLAS kernels, 1e-7 of the signal's largest value:
+    #   the sampling itself agrees to ~3e-10 (tests/test_reproducibility.py), the LQG design
+    #   of the example controller to ~3e-10 in its closed-loop matrix, which the lightly damped
+    #   loop amplifies to < 1e-8 of the record (measured 7e-9 at worst over four kernels).
+    # A different random stream (e.g. a seed drawing another number of normals) differs by
+    # the whole signal, 1e6 times more.
     new = read_test_log(write_example_log(tmp_path / "again.csv", params))
     old = read_test_log(example_log_path())
     assert new.comments == old.comments
     for k in old.signals:
-        np.testing.assert_allclose(new[k], old[k], rtol=1e-5, atol=1e-9 * np.abs(old[k]).max())
+        v = old[k]
+        last_digit = 10.0 ** (np.floor(np.log10(np.maximum(np.abs(v), 1e-300))) - 5)
+        tol = last_digit + 1e-7 * np.abs(v).max()
+        assert np.all(np.abs(new[k] - v) <= tol), (k, np.abs(new[k] - v).max())
+        assert np.abs(v).max() > 1e3 * tol.max()            # the check is not vacuous
 
 
 # -- reading ---------------------------------------------------------------------------------

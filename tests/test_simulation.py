@@ -79,7 +79,18 @@ def test_pade_lyapunov_matches_simulation_within_model_error(pade):
     ms = res.mean_squares                          # (n_seeds, n_signals)
     est = ms.mean(axis=0)
     ref = np.array([stationary_rms(pade, [s])[s] for s in SLOW_AND_FAST]) ** 2
-    np.testing.assert_allclose(sigma2, ref, rtol=1e-12)
+    # The same quadratic form c P c^T summed in two orders (einsum vs BLAS C @ P @ C.T): each
+    # is within gamma_2n |c| |P| |c|^T of the exact value (Higham, Accuracy and Stability,
+    # 2nd ed., eq 3.13; gamma_k = k u / (1 - k u), u = eps / 2), so they differ by at most
+    # twice that; |P| |c| |c| / (c P c^T) is the condition number of the form (cancellation
+    # between states of opposite sign): 10 to 200 here, 3e7 for the head acceleration.
+    P = state_covariance(pade)
+    C = pade.C[pade.index("output", SLOW_AND_FAST)]
+    u, n2 = np.finfo(float).eps / 2, 2 * pade.n_states
+    gamma = n2 * u / (1 - n2 * u)
+    form_error = 2 * gamma * np.einsum("ij,jk,ik->i", np.abs(C), np.abs(P), np.abs(C))
+    assert np.all(np.abs(sigma2 - ref) <= form_error), (sigma2 - ref, form_error)
+    assert np.all(form_error < 1e-3 * se)           # far below the statistical tolerance
     assert np.all(se / sigma2 < 0.015)
     z = (est - sigma2) / se
     assert np.all(np.abs(z) < K_SE), dict(zip(SLOW_AND_FAST, z))

@@ -29,13 +29,17 @@ import math
 import numpy as np
 import scipy.linalg as sla
 
-from ..errors import ParameterError
+from ..errors import ModelStructureError, ParameterError
 from ..models import signals as S
 from ..models.statespace import NamedStateSpace, _frozen
 
-#: Eigenvalues of a (correlation-scaled) covariance below this fraction of the largest are
-#: dropped when it is factored for sampling (they are below the accuracy of the factorisation).
-FACTOR_RTOL = 1e-12
+#: Taper of :func:`covariance_factor`, as a fraction of the largest eigenvalue of the
+#: correlation-scaled covariance: tau = FACTOR_RTOL * lambda_max. It bounds the covariance bias
+#: of the factor (<= tau in correlation units) and its sensitivity to rounding (1/sqrt(tau)).
+FACTOR_RTOL = 1e-10
+#: An eigenvalue of the correlation-scaled covariance below -FACTOR_NEGATIVE_RTOL * lambda_max
+#: is not rounding: the matrix is not positive semidefinite.
+FACTOR_NEGATIVE_RTOL = 1e-8
 
 
 def zoh_matrices(A: np.ndarray, B: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -86,28 +90,115 @@ def van_loan_covariance(A: np.ndarray, G: np.ndarray, dt_s: float) -> np.ndarray
     return 0.5 * (Q + Q.T)
 
 
-def covariance_factor(Q: np.ndarray, rtol: float = FACTOR_RTOL) -> np.ndarray:
-    """A matrix L (n, r) with L L^T = Q for a symmetric positive semidefinite Q.
+#: :func:`discrete_stationary_covariance` stops once the term it added is below this, in
+#: correlation units of the sum (the next term is about its square: negligible).
+STATIONARY_TAIL_RTOL = 1e-17
+#: Doublings before :func:`discrete_stationary_covariance` gives up (2^64 steps).
+MAX_DOUBLINGS = 64
 
-    Q is scaled to a correlation matrix first (states with different units), then factored by
-    its eigen-decomposition; eigenvalues below ``rtol`` times the largest are dropped (r is the
-    numerical rank). Used to draw N(0, Q) as L z with z ~ N(0, I_r).
+
+def discrete_stationary_covariance(Phi: np.ndarray, Qd: np.ndarray) -> np.ndarray:
+    """P = sum_{k>=0} Phi^k Qd Phi^kT, the stationary covariance of x[k+1] = Phi x[k] + xi[k],
+    xi ~ N(0, Qd): the solution of P = Phi P Phi^T + Qd.
+
+    With Phi = e^{A dt} and the Van Loan Qd this is exactly the continuous Lyapunov P
+    (A P + P A^T + G G^T = 0), the chain being the exact sampling of the process. It is
+    summed by doubling, P_2N = P_N + Phi^N P_N Phi^NT, Phi^2N = (Phi^N)^2 with P_1 = Qd, until
+    the added term is below STATIONARY_TAIL_RTOL in correlation units: like the doubling in
+    :func:`van_loan_covariance` every step adds positive semidefinite terms, so there is no
+    cancellation and the result is accurate to a few eps per doubling in every entry
+    relative to sqrt(P_ii P_jj), also in the directions of tiny variance, where a Lyapunov
+    solver's error (eps times its conditioning) is larger. That matters for sampling
+    N(0, P): a factor amplifies an error there by up to 1/sqrt(tau) (:func:`covariance_factor`).
+    Raises :class:`~ridelab.errors.ModelStructureError` if the sum does not converge in
+    MAX_DOUBLINGS doublings (Phi not Schur stable).
     """
-    Q = 0.5 * (np.asarray(Q, float) + np.asarray(Q, float).T)
+    Phi = np.asarray(Phi, float)
+    P = 0.5 * (np.asarray(Qd, float) + np.asarray(Qd, float).T)
+    F = Phi
+    for _ in range(MAX_DOUBLINGS):
+        T = F @ P @ F.T
+        P = P + 0.5 * (T + T.T)
+        d = np.sqrt(np.clip(np.diag(P), 0.0, None))
+        d[d == 0] = 1.0
+        if not np.all(np.isfinite(P)):
+            break
+        if np.abs(T / np.outer(d, d)).max(initial=0.0) <= STATIONARY_TAIL_RTOL:
+            return P
+        F = F @ F
+    raise ModelStructureError("the discrete recursion x[k+1] = Phi x[k] + xi[k] has no "
+                              "stationary covariance (Phi is not Schur stable)")
+
+
+def covariance_factor(Q: np.ndarray, rtol: float = FACTOR_RTOL) -> np.ndarray:
+    """A square factor L (n, n) with L L^T = Q to a stated bias, for sampling N(0, Q) as L z.
+
+    Q (symmetric positive semidefinite, e.g. a Van Loan Qd or a Lyapunov P) is scaled to its
+    correlation matrix R = D^-1 Q D^-1, D = diag(sqrt(Q_ii)) (states with different units;
+    states with Q_ii = 0 get zero rows and columns), and L = D S with S the symmetric matrix
+    function
+
+        S = f(R) = V f(Lam) V^T,   R = V Lam V^T,   f(l) = l / sqrt(l + tau)   (l >= 0),
+
+    tau = rtol * lambda_max(R); eigenvalues below zero (rounding) map to f = 0. L always has
+    n columns, whatever the numerical rank of Q, so a sampler draws n normals per draw, and
+    S depends on R alone: not on the signs of the eigenvectors nor on the basis chosen inside
+    a cluster of equal or close eigenvalues (a function of a matrix is basis-independent).
+
+    Covariance bias. f(l)^2 = l - l tau / (l + tau), so R - S S^T = V diag(l tau/(l + tau))
+    V^T with 0 <= l tau / (l + tau) <= min(l, tau):
+
+        0 <= R - S S^T <= tau I,  i.e.  |Q_ij - (L L^T)_ij| <= tau sqrt(Q_ii Q_jj),
+
+    every variance low by at most a relative tau = rtol * lambda_max <= rtol * n (correlation
+    units, lambda_max <= trace R = n), and a direction of variance far above tau reproduced
+    almost exactly (relative bias tau / (l + tau)).
+
+    Rounding sensitivity. f is Lipschitz with constant f'(0) = 1/sqrt(tau) (f' decreases on
+    l >= 0), and for symmetric matrices ||f(A) - f(B)||_F <= Lip(f) ||A - B||_F. eigh is
+    backward stable (the computed decomposition is exact for R + E, ||E||_2 <= c n eps
+    lambda_max), so a perturbation dR of R (e.g. the rounding of Q on another machine) and
+    the rounding of the decomposition change the factor by at most
+
+        ||dS||_F <= (||dR||_F + c n eps lambda_max) / sqrt(tau) + c n eps sqrt(lambda_max),
+        ||dS||_F / sqrt(lambda_max) <~ (||dR||_F / lambda_max + c n eps) / sqrt(rtol),
+
+    a relative 1e5 times the relative rounding of R for the default rtol = 1e-10: about 1e-10
+    for n = 22..70. That choice balances both: a variance bias of at most 1e-10 relative, and
+    a factor (hence a sampled record) that is the same on every machine to ~1e-10, where the
+    former eigenvalue cut-off made the number of columns, and so the whole random stream,
+    depend on the rounding.
+    """
+    Q = np.asarray(Q, float)
+    if Q.ndim != 2 or Q.shape[0] != Q.shape[1]:
+        raise ParameterError("covariance_factor", "Q", "a square 2-D covariance matrix",
+                             f"shape {Q.shape}")
+    if not np.all(np.isfinite(Q)):
+        raise ParameterError("covariance_factor", "Q", "a finite covariance matrix",
+                             "a matrix with NaN or inf entries")
+    if isinstance(rtol, bool) or not (isinstance(rtol, (int, float)) and 0 < rtol < 1):
+        raise ParameterError("covariance_factor", "rtol", "a taper fraction in (0, 1)", rtol)
+    n = Q.shape[0]
+    Q = 0.5 * (Q + Q.T)
     d = np.sqrt(np.clip(np.diag(Q), 0.0, None))
     live = d > 0
-    n = Q.shape[0]
+    L = np.zeros((n, n))
     if not live.any():
-        return np.zeros((n, 0))
+        return L
     s = d[live]
     R = Q[np.ix_(live, live)] / np.outer(s, s)
     lam, V = np.linalg.eigh(R)
-    keep = lam > rtol * lam.max()
-    Lr = V[:, keep] * np.sqrt(lam[keep])
-    L = np.zeros((n, int(keep.sum())))
-    L[live] = s[:, None] * Lr
-    # Largest eigenvalue first: a stable column order.
-    return L[:, ::-1].copy()
+    lam_max = lam[-1]
+    if lam[0] < -FACTOR_NEGATIVE_RTOL * lam_max:
+        raise ParameterError("covariance_factor", "Q", "a positive semidefinite matrix",
+                             f"an eigenvalue {lam[0]:.3g} of its correlation matrix "
+                             f"(largest {lam_max:.3g})")
+    tau = rtol * lam_max
+    lam = np.clip(lam, 0.0, None)
+    f = lam / np.sqrt(lam + tau)
+    S = (V * f) @ V.T
+    L[np.ix_(live, live)] = s[:, None] * (0.5 * (S + S.T))
+    return L
 
 
 def default_noise_inputs(system: NamedStateSpace) -> tuple[str, ...]:
@@ -202,4 +293,5 @@ def discretize(system: NamedStateSpace, dt_s: float,
 
 
 __all__ = ["DiscreteStateSpace", "discretize", "zoh_matrices", "van_loan_covariance",
-           "covariance_factor", "default_noise_inputs", "FACTOR_RTOL"]
+           "covariance_factor", "default_noise_inputs", "FACTOR_RTOL", "FACTOR_NEGATIVE_RTOL",
+           "discrete_stationary_covariance"]

@@ -30,9 +30,15 @@ pole of the paper's vehicle, the road filter at 2 pi 0.1 rad/s, decays its varia
 transient by e^{-25} in 20 s). Outputs are taken only at multiples of dt.
 
 Random numbers. Seed s owns ``numpy.random.Generator(numpy.random.PCG64(s))``; it draws, in
-order, the r0 normals of the initial state (``initial="stationary"`` without the exact delay)
-and then r normals per internal step (burn-in included). A run therefore depends only on its
-seed, never on ``batch_size`` or on the other seeds.
+order, the n normals of the initial state (``initial="stationary"`` without the exact delay)
+and then r normals per internal step (burn-in included): r = n (the number of states) for
+``noise="exact"``, 2 n with the exact rear delay (the factor of Q2), the number of noise
+inputs for ``noise="zoh"``. These counts are fixed by the model's structure, never by the
+numerical rank of a covariance, because every factor is the square, tapered
+:func:`~ridelab.simulation.discretize.covariance_factor`. A run therefore depends only on its
+seed, never on ``batch_size`` or on the other seeds, and the same seed gives the same record
+on every machine to rounding (the factor's sensitivity is bounded there; see docs/theory.md,
+"Simulation"): not bit for bit, since the BLAS kernels round differently.
 """
 
 from __future__ import annotations
@@ -47,11 +53,12 @@ import numpy as np
 import scipy.linalg as sla
 
 from .._version import __version__
-from ..analysis.covariance import state_covariance
 from ..errors import ModelStructureError, ParameterError
 from ..models import signals as S
 from ..models.statespace import NamedStateSpace
-from .discretize import covariance_factor, van_loan_covariance, zoh_matrices
+from ..numerics.stability import require_hurwitz
+from .discretize import (covariance_factor, discrete_stationary_covariance, van_loan_covariance,
+                         zoh_matrices)
 from .results import SimulationResult
 
 NOISE_METHODS = ("exact", "zoh")
@@ -63,6 +70,11 @@ MAX_SUBSTEPS = 50
 DELAY_RTOL = 1e-3
 #: Default burn-in [s] for the exact rear delay (the run starts from rest).
 EXACT_DELAY_BURN_IN_S = 20.0
+#: Taper of the initial state's factor (covariance_factor's rtol): P is reproducible across
+#: machines to ~1e-13 in correlation units in its directions of tiny variance, which the
+#: factor amplifies by 1/sqrt(rtol), so 1e-6 keeps x0 the same to ~1e-10, for a bias of the
+#: initial variances of at most 1e-6 relative (far below any statistical resolution).
+INITIAL_FACTOR_RTOL = 1e-6
 #: Working buffers hold about this many float64 numbers per kind (~32 MB).
 _BLOCK_ELEMENTS = 1 << 22
 _OWNER = "simulate"
@@ -221,8 +233,8 @@ def _plan(system: NamedStateSpace, dt: float, noise: str, initial: str,
         Gam_rear[:, now.index(S.ROAD_NOISE)] = Gamma[:, system.input_names.index(rear)]
     if noise == "exact":
         if rear is None:
-            L = covariance_factor(van_loan_covariance(system.A, G_now, h))
-            Lnow, Lrear = L, None
+            Qd = van_loan_covariance(system.A, G_now, h)
+            Lnow, Lrear = covariance_factor(Qd), None
         else:
             A2 = sla.block_diag(system.A, system.A)
             Q2 = van_loan_covariance(A2, np.vstack([G_now, G_rear]), h)
@@ -233,7 +245,13 @@ def _plan(system: NamedStateSpace, dt: float, noise: str, initial: str,
         Lrear = None if rear is None else Gam_rear / math.sqrt(h)
     L0T = None
     if initial == "stationary" and rear is None:
-        L0T = np.ascontiguousarray(covariance_factor(state_covariance(system)).T)
+        # x0 ~ N(0, P): P summed from the chain (equal to the Lyapunov P, and accurate in
+        # its directions of tiny variance, which the factor would amplify).
+        require_hurwitz(system.A, "the closed loop", advice="; a stationary start does not "
+                        "exist (use initial='zero')")
+        Q = Qd if noise == "exact" else van_loan_covariance(system.A, G_now, h)
+        P = discrete_stationary_covariance(Phi, Q)
+        L0T = np.ascontiguousarray(covariance_factor(P, rtol=INITIAL_FACTOR_RTOL).T)
     plan = _Plan(np.ascontiguousarray(Phi.T), np.ascontiguousarray(Lnow.T),
                  None if Lrear is None else np.ascontiguousarray(Lrear.T), D, M, L0T,
                  np.ascontiguousarray(system.C[out_idx].T))
@@ -336,7 +354,8 @@ def simulate(system: NamedStateSpace, duration_s: float = 100.0, dt_s: float = 0
     noise : "exact" or "zoh"
         Exact Van Loan increment N(0, Qd), or noise held over the step, w ~ N(0, 1/dt).
     initial : "stationary" or "zero"
-        x0 ~ N(0, P) with P from :func:`ridelab.analysis.state_covariance`, or x0 = 0. With the
+        x0 ~ N(0, P) with P the stationary covariance (the chain's, equal to the Lyapunov
+        solution of :func:`ridelab.analysis.state_covariance`), or x0 = 0. With the
         exact rear delay the stationary start is reached by a burn-in from x0 = 0.
     keep : "series" or "stats"
         Store the signals (n_seeds, n_steps, n_signals) float64, or only the per-seed mean and
