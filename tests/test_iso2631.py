@@ -6,11 +6,9 @@ import math
 
 import numpy as np
 import pytest
-import scipy.linalg as sla
 import scipy.signal as ss
 
 from ridelab import DataError, ParameterError, paper_parameters
-from ridelab.analysis import state_covariance
 from ridelab.controllers import Passive
 from ridelab.metrics import (COMFORT_BANDS, K_PITCH_COMFORT_M_PER_RAD, comfort_reaction,
                              comfort_summary, evaluate_weighted_series, frequency_weight_series,
@@ -18,6 +16,8 @@ from ridelab.metrics import (COMFORT_BANDS, K_PITCH_COMFORT_M_PER_RAD, comfort_r
                              weighted_rms_from_psd, weighting_factor, weighting_response,
                              weighting_state_space)
 from ridelab.models import driver_seat_half_car
+from ridelab.simulation import covariance_factor, van_loan_covariance, zoh_matrices
+from ridelab.simulation.discretize import discrete_stationary_covariance
 
 FS = 100.0
 
@@ -194,21 +194,18 @@ def test_weighted_rms_exact_psd_equals_lyapunov_of_weighted_system(passive, dela
 
 def _exact_discrete_simulation(system, outputs, dt_s, n_steps, rng):
     """x_{k+1} = Phi x_k + L z_k, L L^T = Qd (Van Loan), x_0 ~ N(0, P): exact samples of the
-    continuous stationary process driven by unit-intensity road noise (Padé model)."""
+    continuous stationary process driven by unit-intensity road noise (Padé model). P is only
+    semidefinite to rounding (single noise input), so both factors are ridelab's tapered
+    square ones, never a Cholesky factor."""
     n = system.n_states
-    A = system.A
     g = system.B[:, [system.index("input", "road_noise")]]
-    M = np.zeros((2 * n, 2 * n))
-    M[:n, :n], M[:n, n:], M[n:, n:] = -A, g @ g.T, A.T
-    E = sla.expm(M * dt_s)
-    Phi = E[n:, n:].T
-    Qd = Phi @ E[:n, n:]
-    w, V = np.linalg.eigh(0.5 * (Qd + Qd.T))
-    L = V * np.sqrt(np.clip(w, 0.0, None))
-    P = state_covariance(system)
+    Phi, _ = zoh_matrices(system.A, g, dt_s)
+    Qd = van_loan_covariance(system.A, g, dt_s)
+    L = covariance_factor(Qd)
+    L0 = covariance_factor(discrete_stationary_covariance(Phi, Qd))
     C = system.C[system.index("output", outputs)]
     noise = rng.standard_normal((n_steps, n)) @ L.T
-    x = np.linalg.cholesky(P) @ rng.standard_normal(n)
+    x = L0 @ rng.standard_normal(n)
     X = np.empty((n_steps, n))
     for k in range(n_steps):
         X[k] = x

@@ -186,6 +186,10 @@ def test_exact_psd_errors(passive):
         exact_output_psd(no_road, "hip_acc_m_s2", [1.0])
 
 
+#: Conditioning allowance of the frequency response's rounding floor (see _integrated_variance).
+ROUNDING_K = 10.0
+
+
 def _integrated_variance(sys, outputs):
     """integral_0^inf G df with a stated error bound, for every output.
 
@@ -196,11 +200,19 @@ def _integrated_variance(sys, outputs):
     above every pole) G follows its asymptote c f^-p (p = 2 for the tire deflections, which
     see the road directly, p >= 4 for the rest): p is measured between F/2 and F and the
     analytic tail is G(F) F / (p - 1), with 1 % of it added to the bound for the curvature of
-    log G left at F.
+    log G left at F. That needs G(F) resolved: the frequency response is computed to about
+    eps relative to its largest value, so G carries a rounding floor ~ (K eps)^2 max G
+    (K = ROUNDING_K for the conditioning of the solve). Where G(F) < 1e4 x floor (relative
+    rounding of G above 2 %: the slope is then noise, e.g. 0.5..1.7 under some BLAS kernels for
+    the head and waist accelerations, whose G(F) is 1e-35 of the peak), no slope is used:
+    the true G(F) is below (1e2 + 1)^2 floor, and a strictly proper response (D = 0) decays
+    at least as f^-2 above its poles, |H| ~ |C B| / (2 pi f), so its tail is at most
+    G(F) F / (2 - 1); all of it goes into the bound (about 5e-21 of the peak times 1 Hz).
     """
     f1 = np.concatenate([np.arange(0.0, 200.0, 0.005), np.arange(200.0, 2000.0 + 0.05, 0.1)])
     f2 = np.logspace(np.log10(2000.0), 5.0, 3000)
-    core = np.trapezoid(exact_output_psd(sys, outputs, f1), f1, axis=-1)
+    G1 = exact_output_psd(sys, outputs, f1)
+    core = np.trapezoid(G1, f1, axis=-1)
     noise = [n for n in ("road_noise", "road_noise_rear") if n in sys.input_names]
     H = frequency_response(sys, outputs, noise, f2)
     mag = np.abs(H)
@@ -210,10 +222,16 @@ def _integrated_variance(sys, outputs):
     high_bound = np.trapezoid(ripple, f2, axis=0)
     G = mid + ripple
     half = np.searchsorted(f2, f2[-1] / 2)
-    slope = -np.log(G[-1] / G[half]) / np.log(f2[-1] / f2[half])
-    assert np.all(slope > 1.9), slope                     # every tail is integrable
-    tail = mid[-1] * f2[-1] / (slope - 1)
-    return core + high + tail, high_bound + 0.01 * tail + ripple[-1] * f2[-1] / (slope - 1)
+    floor = (ROUNDING_K * np.finfo(float).eps) ** 2 * np.maximum(G1.max(axis=-1),
+                                                                 G.max(axis=0))
+    resolved = G[-1] > 1e4 * floor
+    assert resolved.sum() >= len(outputs) // 2           # most tails are measured
+    slope = np.where(resolved, -np.log(G[-1] / G[half]) / np.log(f2[-1] / f2[half]), 2.0)
+    assert np.all(slope > 1.9), slope                     # every measured tail is integrable
+    tail = np.where(resolved, mid[-1] * f2[-1] / (slope - 1), 0.0)
+    unresolved = np.where(resolved, 0.0, (1e2 + 1) ** 2 * floor * f2[-1] / (2 - 1))
+    return core + high + tail, (high_bound + 0.01 * tail + unresolved
+                                + ripple[-1] * f2[-1] / (slope - 1))
 
 
 @pytest.mark.parametrize("delay", ["pade", "exact"])

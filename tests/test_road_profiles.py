@@ -18,6 +18,7 @@ from ridelab.road import (CosineBump, MeasuredProfile, RoadProfile, bump,
                           pothole, profile_from_samples, road_input_plant, save_profile_csv,
                           sine)
 from ridelab.road.iso8608 import cutoff_rad_s, shaping_gain
+from ridelab.road.response import ROAD_ELEVATION_INPUTS
 from ridelab.road.measured import synthetic_example_elevation_m, write_synthetic_example
 
 
@@ -311,11 +312,26 @@ def test_static_road_step_settles_to_rigid_lift(params):
 
 
 def test_static_initial_state_on_a_constant_road_stays_at_rest(params):
+    """At rest every signal is a sum of terms that cancel: y = C x0 + D u with
+    x0 = -A^-1 B u. Its rounding is bounded by the terms' sizes, not by y = 0: with the
+    componentwise (Skeel) magnitude m = |C| (|A^-1| |B| |u| + |x0|) + |D| |u| (static spring
+    and tyre forces over the masses: up to 2e3 m/s^2 for the head acceleration), the solve
+    and the output rows each add at most gamma_n m (Higham eq 3.13, 7.13), the propagation
+    over the record as much again: |y| <= 2 n eps m, n = 18 states. Measured up to 16 eps m
+    (front suspension stroke) over four BLAS kernels; a static state wrong by 1e-9 would
+    give ~1e-9 m."""
     flat = profile_from_samples([0.0, 1.0], [0.02, 0.02], outside="hold")
     res = deterministic_road_response(params, flat, 1.0, 1e-2, initial="static",
                                       front_start_m=5.0)
+    closed = road_input_plant(params, True).select(inputs=list(ROAD_ELEVATION_INPUTS))
+    u = np.array([0.02, 0.02])
+    x0 = -np.linalg.solve(closed.A, closed.B @ u)
+    m = (np.abs(closed.C) @ (np.abs(np.linalg.inv(closed.A)) @ np.abs(closed.B) @ np.abs(u)
+                             + np.abs(x0)) + np.abs(closed.D) @ np.abs(u))
+    bound = 2 * closed.n_states * np.finfo(float).eps * m
     for name in S.TABLE4_INDICES:
-        assert np.abs(res.signals[name]).max() < 1e-12, name
+        i = closed.output_names.index(name)
+        assert np.abs(res.signals[name]).max() <= bound[i], (name, bound[i])
 
 
 def test_slow_sine_is_followed_quasi_statically(params):
