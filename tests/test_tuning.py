@@ -1,6 +1,7 @@
 """GA tuning of the L2 weights: fitness (eqs 57-58), penalty, determinism across executors,
 exact resume, failure handling, checkpoints, the command functions."""
 
+import dataclasses
 import json
 import math
 
@@ -198,20 +199,29 @@ AXIS_ZERO_RHO = [1.0, 3.1143941445828487, 83457755.29959936, 0.02823937206831578
 
 
 def test_axis_zero_weighting_is_a_named_structure_failure(data):
-    """The fitness skips the structure test for speed; a failed design runs it, so this
-    weighting is counted as what it is (it used to surface as a root finder's RuntimeError),
-    and the Riccati route without the structure test raises a SolverError, not an error of
-    scipy's brentq or a gamma of infinity."""
+    """This weighting puts invariant zeros of [A - jwI, B2; C1, D12] at +-65.28j and
+    +-65.36j: their computed real parts (3e-14) lie deep inside their rounding band (1e-10:
+    |Re| / band = 2e-4 .. 2e-3 under four BLAS kernels), so they are on the axis as far as
+    double precision can tell. Even with check_structure=False the gamma-iteration checks the
+    LQ Hamiltonian's hyperbolicity first and names the cause (before that check the design
+    "succeeded" under one kernel, with a gamma set by the rounding, and failed under another),
+    so the fitness counts the weighting as what it is on every machine, and the same under
+    a relative 1e-14 perturbation of the plant."""
     from ridelab.controllers.hinf_riccati import hinf_gamma_riccati
-    from ridelab.errors import SolverError
+    from ridelab.errors import ModelStructureError
     rec = evaluate_candidate(data, AXIS_ZERO_RHO)
     assert rec["status"] == "structure:imaginary_axis_zero"
     assert rec["penalised"] == FAILED_PENALTY
     w = np.sqrt(AXIS_ZERO_RHO)[:, None]
-    with pytest.raises(SolverError, match="no finite gamma"):
-        hinf_gamma_riccati(data.A, data.B1, data.B2, w * data.C[list(data.perf)],
-                           w * data.D[list(data.perf)], rtol=1e-4, margin=0.01,
-                           check_structure=False)
+    rng = np.random.default_rng(3)
+    for k in range(3):
+        A = data.A * (1 + (1e-14 if k else 0.0) * rng.standard_normal(data.A.shape))
+        with pytest.raises(ModelStructureError, match="imaginary axis"):
+            hinf_gamma_riccati(A, data.B1, data.B2, w * data.C[list(data.perf)],
+                               w * data.D[list(data.perf)], rtol=1e-4, margin=0.01,
+                               check_structure=False)
+        d = dataclasses.replace(data, A=A)
+        assert evaluate_candidate(d, AXIS_ZERO_RHO)["status"] == "structure:imaginary_axis_zero"
 
 
 def test_failed_designs_are_penalised_and_counted_not_raised(monkeypatch):

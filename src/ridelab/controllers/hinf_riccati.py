@@ -68,6 +68,8 @@ import scipy.linalg as sla
 from scipy.optimize import brentq
 
 from ..errors import ModelStructureError, SolverError
+from ..numerics.riccati import stable_subspace_solution
+from ..numerics.stability import eigenvalue_bands
 
 #: Relative residual of (R1) above which a Riccati solution is rejected.
 RICCATI_RTOL = 1e-7
@@ -178,12 +180,18 @@ def check_state_feedback_structure(A, B1, B2, C1, D12) -> dict[str, Any]:
             f"D12 (the direct effect of the control inputs on the performance output) must "
             f"have full column rank {D12s.shape[1]}; its singular values are {sv}. Add an "
             f"input penalty (regularise_d12 / L2GainDesign(input_penalty=...)).")
-    ev = np.linalg.eigvals(As)
+    ev, beta = eigenvalue_bands(As)
     anorm = max(np.linalg.norm(np.hstack([As, B2s]), 2), 1e-300)
     bad = []
-    for lam in ev[ev.real >= -RANK_RTOL * anorm]:
+    # every eigenvalue not clearly in the open left half plane is PBH-tested; sigma_min of
+    # [A - lambda I, B2] at the computed lambda differs from its value at the exact one by at
+    # most |lambda~ - lambda| <= beta (the eigenvalue's rounding band), so the threshold is the
+    # rank tolerance plus beta -- not a multiple of Re(lambda), which grows with the
+    # instability and refused stabilisable unstable plants (A = 1 with two actuators)
+    check = ev.real + beta >= -RANK_RTOL * anorm
+    for lam, b in zip(ev[check], beta[check]):
         s_u = np.linalg.svd(np.hstack([As - lam * np.eye(n), B2s]), compute_uv=False)[-1]
-        if s_u <= 1e3 * RANK_RTOL * anorm + 10 * abs(lam.real):
+        if s_u <= 1e3 * RANK_RTOL * anorm + b:
             s_w = np.linalg.svd(np.hstack([As - lam * np.eye(n), B1s]), compute_uv=False)[-1]
             s_z = np.linalg.svd(np.vstack([As - lam * np.eye(n), C1s]), compute_uv=False)[-1]
             bad.append((lam, s_u / anorm, s_w / anorm, s_z / anorm))
@@ -201,15 +209,33 @@ def check_state_feedback_structure(A, B1, B2, C1, D12) -> dict[str, Any]:
     Ab = As - B2s @ Ri @ D12s.T @ C1s
     Q = C1s.T @ (np.eye(C1s.shape[0]) - D12s @ Ri @ D12s.T) @ C1s
     Hlq = np.block([[Ab, -B2s @ Ri @ B2s.T], [-Q, -Ab.T]])
-    evh = np.linalg.eigvals(Hlq)
-    axis = np.abs(evh.real) <= 1e3 * HYPERBOLIC_RTOL * np.maximum(np.abs(evh), 1.0)
-    if axis.any():
+    _raise_if_lq_axis_eigenvalues(Hlq)
+    return {"d12_singular_values": sv / sc.cz, "pbh_checked_eigenvalues": int(check.sum())}
+
+
+def lq_axis_eigenvalues(Hlq: np.ndarray) -> np.ndarray:
+    """Eigenvalues of the LQ Hamiltonian (gamma = inf) that lie on the imaginary axis to
+    within their rounding band (:func:`ridelab.numerics.stability.eigenvalue_bands`): the
+    invariant zeros of [A - jwI, B2; C1, D12] on the axis (and hidden modes there).
+
+    Only resolved eigenvalues count (first-order band below the square-root cap). A nearly
+    defective cluster near the origin (weightings that see a rigid-body-like zero dynamics
+    only through tiny weights: true zeros 0.005 (+-1 +-j), computed anywhere within ~0.1 of
+    0 depending on the BLAS kernel) is not resolved by double precision: it is left to the
+    gamma-iteration, whose certificates do not depend on its computed pattern. Measured on
+    the axis-zero weighting of the GA tests: |Re| / band = 2e-4 .. 2e-3 on four kernels."""
+    w, beta, resolved = eigenvalue_bands(Hlq, return_resolved=True)
+    return w[resolved & (np.abs(w.real) <= beta)]
+
+
+def _raise_if_lq_axis_eigenvalues(Hlq: np.ndarray) -> None:
+    axis = lq_axis_eigenvalues(Hlq)
+    if axis.size:
         raise ModelStructureError(
             f"[A - jwI, B2; C1, D12] loses column rank on the imaginary axis (invariant zero "
-            f"or hidden mode at {np.unique(np.round(evh[axis], 6))}): the H-inf state-feedback "
+            f"or hidden mode at {np.unique(np.round(axis, 6))}, on the axis to within the "
+            f"rounding band of the LQ Hamiltonian's eigenvalues): the H-inf state-feedback "
             f"Riccati theory does not apply and the infimum is not attained by the LMI.")
-    return {"d12_singular_values": sv / sc.cz, "pbh_checked_eigenvalues": int(
-        (ev.real >= -RANK_RTOL * anorm).sum())}
 
 
 class _Game:
@@ -284,24 +310,13 @@ class _Game:
         n = self.n
         if q_shift:
             H[n:, :n] -= q_shift * np.eye(n)
-        ev = np.sort(sla.eigvals(H, check_finite=False).real)
-        if not (ev[n - 1] < 0 < ev[n]):
-            return None, "imaginary_axis"
         # split between the n-th and (n+1)-th real parts (not at 0): a rounding-perturbed
         # eigenvalue cluster near 0 must not flip the count; the residual, definiteness and
-        # stabilisation checks certify the result
-        cut = 0.5 * (ev[n - 1] + ev[n])
+        # stabilisation checks certify the result (the one subspace routine of ridelab)
         try:
-            T, U, sdim = sla.schur(H, output="real", sort=lambda re, im: re < cut,
-                                   check_finite=False)
-        except (np.linalg.LinAlgError, ValueError):
-            return None, "schur_failed"
-        if sdim != n:
-            return None, "imaginary_axis"
-        U11, U21 = U[:n, :n], U[n:, :n]
-        if np.linalg.cond(U11) > 1e12:
-            return None, "x_unbounded"
-        X = np.linalg.solve(U11.T, U21.T).T
+            X, _route = stable_subspace_solution(H)
+        except SolverError as exc:
+            return None, exc.status or "schur_failed"
         X = 0.5 * (X + X.T)
         xe = np.linalg.eigvalsh(X)
         # X is singular PSD here (directions that no cost sees), so its zero eigenvalues carry
@@ -553,7 +568,9 @@ class _Verdict:
     """Outcome of :func:`_classify` at one gamma (scaled units): ``status`` is "feasible"
     (``norm`` = verified closed-loop norm of ``K_scaled`` <= gamma (1 + CERTIFICATE_RTOL)),
     "infeasible" (a stabilising, clearly indefinite Riccati solution, or an imaginary-axis
-    eigenvalue certified by F) or "uncertain" (no certificate either way)."""
+    eigenvalue certified by F), "bound" (no certificate for gamma, but a stabilising gain
+    whose verified norm ``norm`` > gamma: an upper bound on gamma_min) or "uncertain" (none of
+    these)."""
 
     status: str
     reason: str
@@ -584,14 +601,9 @@ def _schur_start(game: _Game, gamma_s: float, q_shift: float = 0.0):
     if q_shift:
         H[n:, :n] -= q_shift * np.eye(n)
     ev = np.sort(sla.eigvals(H, check_finite=False).real)
-    cut = 0.5 * (ev[n - 1] + ev[n])
     try:
-        _, U, sdim = sla.schur(H, output="real", sort=lambda re, im: re < cut,
-                               check_finite=False)
-        if sdim != n:
-            return None
-        X = np.linalg.solve(U[:n, :n].T, U[n:, :n].T).T
-    except (np.linalg.LinAlgError, ValueError):
+        X, _route = stable_subspace_solution(H, cut=0.5 * (ev[n - 1] + ev[n]), max_cond=np.inf)
+    except (SolverError, np.linalg.LinAlgError, ValueError):
         return None
     X = 0.5 * (X + X.T)
     return X if np.all(np.isfinite(X)) else None
@@ -612,7 +624,7 @@ def _classify(game: _Game, gamma_s: float, warm: np.ndarray | None = None,
       Aw'E + E Aw = -Res, trusted if |E| <= LINEARISATION_RTOL |X|): gamma is achievable iff that solution is PSD (Zhou, Doyle & Glover
       1996, the state-feedback H-inf theorem).
 
-    The first certificate found is returned; otherwise "uncertain"."""
+    The first certificate found is returned; otherwise the best "bound", or "uncertain"."""
     S = game.S1 / gamma_s ** 2 - game.S2
     qmax = max(np.abs(game.Q).max(), 1e-300)
     starts = [("warm_newton", lambda: warm), ("warm_newton_from_below", lambda: warm_infeasible),
@@ -620,6 +632,7 @@ def _classify(game: _Game, gamma_s: float, warm: np.ndarray | None = None,
     starts += [(f"regularised_newton (eps {eps:g})",
                 (lambda e=eps: _schur_start(game, gamma_s, e * qmax)))
                for eps in REGULARISATION_STEPS]
+    bound: _Verdict | None = None
     for route, make in starts:
         X0 = make()
         if X0 is None:
@@ -631,10 +644,15 @@ def _classify(game: _Game, gamma_s: float, warm: np.ndarray | None = None,
         Ks = game.gain(X)
         nrm = _verified_norm(game, Ks)
         res = game.residual(X, gamma_s)
+        extra = {"riccati_residual_rel": res, "K_scaled": Ks, "route": f"certified {route}",
+                 "verified_norm_scaled": nrm}
         if nrm <= gamma_s * (1.0 + CERTIFICATE_RTOL):
-            return _Verdict("feasible", route, X, Ks, nrm, {
-                "riccati_residual_rel": res, "K_scaled": Ks, "route": f"certified {route}",
-                "verified_norm_scaled": nrm})
+            return _Verdict("feasible", route, X, Ks, nrm, extra)
+        if np.isfinite(nrm) and (bound is None or nrm < bound.norm):
+            # a stabilising gain whose verified norm misses gamma by less than the
+            # verification can resolve (near gamma_min, where X grows without bound): no
+            # certificate for gamma, but a certified upper bound nrm on gamma_min
+            bound = _Verdict("bound", route, X, Ks, nrm, extra)
         if res > RICCATI_RTOL:
             continue
         Aw = game.Ab + S @ X
@@ -651,7 +669,7 @@ def _classify(game: _Game, gamma_s: float, warm: np.ndarray | None = None,
             continue                          # too far from a solution for E to bound it
         if xe[0] < -(X_PSD_RTOL * max(xe[-1], 0.0) + 10.0 * err):
             return _Verdict("infeasible", f"stabilising X indefinite ({route})", X)
-    return _Verdict("uncertain", "no certificate")
+    return bound if bound is not None else _Verdict("uncertain", "no certificate")
 
 
 def _certified_bisection(game: _Game, lo: float, hi0: float, rtol: float):
@@ -664,7 +682,7 @@ def _certified_bisection(game: _Game, lo: float, hi0: float, rtol: float):
     hi, X_lo = hi0, None
     while True:
         v = _classify(game, hi)
-        if v.status == "feasible":
+        if v.status in ("feasible", "bound"):
             break
         if v.status == "infeasible":
             lo, X_lo = hi, v.X
@@ -672,14 +690,17 @@ def _certified_bisection(game: _Game, lo: float, hi0: float, rtol: float):
         if hi > 1e14 * max(hi0, 1.0):
             raise SolverError("no gamma has a verified central controller", status="no_certificate")
     best = v
-    hi = min(hi, v.norm)              # ||T|| < the verified bound: the bound is feasible
+    # the verified norm of a stabilising gain is a feasible gamma (for "feasible" it is <= hi)
+    hi = min(hi, v.norm) if v.status == "feasible" else v.norm
     uncertain = 0
     while hi / lo - 1.0 > rtol:
         progressed = False
         for frac in BISECTION_FRACTIONS:
             g = lo * (hi / lo) ** frac
             v = _classify(game, g, warm=best.X, warm_infeasible=X_lo)
-            if v.status == "feasible" and v.norm < hi:
+            if v.status in ("feasible", "bound") and v.norm < hi:
+                # a verified gain with norm < hi: gamma_min <= its norm, whether or not the
+                # norm also certifies g itself
                 best, hi, progressed = v, v.norm, True
                 break
             if v.status == "infeasible":
@@ -712,6 +733,11 @@ def hinf_gamma_riccati(A, B1, B2, C1, D12, rtol: float = 1e-7, margin: float | N
         check_state_feedback_structure(A, B1, B2, C1, D12)
     data, sc = scale_hinf_problem(A, B1, B2, C1, D12)
     game = _Game(*data)
+    if not check_structure:
+        # the hyperbolicity of the LQ Hamiltonian is checked in any case (one eigenvalue
+        # problem of the 2n x 2n H): an axis zero left to the iteration gives a gamma that
+        # depends on the rounding (measured: 50 % apart between BLAS kernels)
+        _raise_if_lq_axis_eigenvalues(game.H)
     peak = _modal_peak(game)
     est, w_peak = peak if peak is not None else (None, None)
     method = "modal_peak"

@@ -84,15 +84,17 @@ def _sign_function(H: np.ndarray, maxit: int = 100) -> np.ndarray | None:
     return None
 
 
-def stable_subspace_solution(H: np.ndarray, cut: float | None = None
-                             ) -> tuple[np.ndarray, str]:
+def stable_subspace_solution(H: np.ndarray, cut: float | None = None,
+                             max_cond: float = 1e12) -> tuple[np.ndarray, str]:
     """X = U2 U1^-1 from the stable n-dimensional invariant subspace of the 2n x 2n H.
 
     Returns (X unsymmetrised, route) with route "schur" (ordered real Schur form, eigenvalues
     with real part < ``cut``, by default midway between the n-th and (n+1)-th real parts) or
     "sign" (matrix sign function, when the reordering fails). Raises :class:`SolverError`
-    with status "imaginary_axis" (the real parts do not split n / n around the cut) or
-    "x_unbounded" (U1 singular: no bounded X). No residual check: callers certify."""
+    with status "imaginary_axis" (the real parts do not split n / n around the cut, or
+    neither route separates them) or
+    "x_unbounded" (cond(U1) > ``max_cond``: no bounded X). No residual check: callers
+    certify."""
     n = H.shape[0] // 2
     re = np.sort(sla.eigvals(H, check_finite=False).real)
     if cut is None:
@@ -110,7 +112,7 @@ def stable_subspace_solution(H: np.ndarray, cut: float | None = None
         if sdim != n:
             raise np.linalg.LinAlgError("reordering left the wrong number of eigenvalues")
         U1, U2 = U[:n, :n], U[n:, :n]
-        if np.linalg.cond(U1) > 1e12:
+        if np.linalg.cond(U1) > max_cond:
             raise SolverError("the stable subspace is not a graph (U1 singular): no bounded "
                               "Riccati solution", status="x_unbounded")
         return np.linalg.solve(U1.T, U2.T).T, "schur"
@@ -119,8 +121,11 @@ def stable_subspace_solution(H: np.ndarray, cut: float | None = None
     # sign(H - cut I) = -1 on the wanted subspace: (W + I) [I; X] = 0
     W = _sign_function(H - cut * np.eye(2 * n))
     if W is None:
+        # the sign iteration converges for every H without eigenvalues on the line Re = cut;
+        # it fails (singular or non-convergent iterates) when some lie on or near it
         raise SolverError("neither the ordered Schur form nor the matrix sign function gave "
-                          "the stable subspace", status="subspace_failed")
+                          "the stable subspace: eigenvalues on or near the imaginary axis",
+                          status="imaginary_axis")
     lhs = np.vstack([W[:n, n:], W[n:, n:] + np.eye(n)])
     rhs = -np.vstack([W[:n, :n] + np.eye(n), W[n:, :n]])
     X, _, rank, _ = np.linalg.lstsq(lhs, rhs, rcond=None)
@@ -165,7 +170,7 @@ def care(A, B, Q, R, S=None, what: str = "Riccati", rtol: float = RICCATI_RTOL,
 
     ``R`` must be symmetric positive definite. ``info`` (a dict), if given, receives the route,
     the relative residual and the closed-loop eigenvalues. Raises :class:`SolverError`
-    (status imaginary_axis, x_unbounded, subspace_failed, residual, unstable) or
+    (status imaginary_axis, x_unbounded, residual, not_stabilising) or
     :class:`~ridelab.errors.NumericallyMarginalError` (a closed-loop pole within its rounding
     band of the axis)."""
     A = np.asarray(A, float)

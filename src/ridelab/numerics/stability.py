@@ -40,17 +40,23 @@ from ..errors import ModelStructureError, NumericallyMarginalError
 ROUNDING_FACTOR = 10.0
 
 
-def eigenvalue_bands(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def eigenvalue_bands(A: np.ndarray, return_resolved: bool = False):
     """(eigenvalues, rounding bands beta) of a square real matrix (see the module docstring).
 
     beta_i bounds |computed - exact| of eigenvalue i to first order (square-root bound for a
-    defective pair); it is inf when A has non-finite entries."""
+    defective pair); it is inf when A has non-finite entries. With ``return_resolved``, also a
+    mask of the eigenvalues whose first-order band is below the square-root cap: the others
+    belong to nearly defective clusters (Jordan-like blocks split by rounding, perturbed by
+    up to (e ||A||^(k-1))^(1/k) for a block of size k) whose computed positions are not
+    resolved by double precision, so no decision may rest on them individually."""
     A = np.asarray(A, float)
     n = A.shape[0]
     if n == 0:
-        return np.zeros(0, complex), np.zeros(0)
+        out = np.zeros(0, complex), np.zeros(0)
+        return (*out, np.zeros(0, bool)) if return_resolved else out
     if not np.all(np.isfinite(A)):
-        return np.full(n, np.nan + 0j), np.full(n, np.inf)
+        out = np.full(n, np.nan + 0j), np.full(n, np.inf)
+        return (*out, np.zeros(n, bool)) if return_resolved else out
     Ab, _ = sla.matrix_balance(A, permute=False)
     w, vl, vr = sla.eig(Ab, left=True, right=True, check_finite=False)
     # scipy normalises each eigenvector to unit 2-norm: kappa = 1 / |y^H x|
@@ -58,8 +64,9 @@ def eigenvalue_bands(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     e = ROUNDING_FACTOR * np.finfo(float).eps * np.linalg.norm(Ab, "fro")
     with np.errstate(divide="ignore"):
         kappa = np.where(cos > 0, 1.0 / cos, np.inf)
-    beta = np.minimum(kappa * e, np.sqrt(e * np.linalg.norm(Ab, "fro")))
-    return w, beta
+    first, cap = kappa * e, np.sqrt(e * np.linalg.norm(Ab, "fro"))
+    beta = np.minimum(first, cap)
+    return (w, beta, first < cap) if return_resolved else (w, beta)
 
 
 def stability_class(A: np.ndarray) -> tuple[str, np.ndarray, np.ndarray]:
