@@ -69,7 +69,7 @@ from scipy.optimize import brentq
 
 from ..errors import ModelStructureError, SolverError
 from ..numerics.riccati import stable_subspace_solution
-from ..numerics.stability import eigenvalue_bands
+from ..numerics.stability import eigenvalue_bands, stability_class
 
 #: Relative residual of (R1) above which a Riccati solution is rejected.
 RICCATI_RTOL = 1e-7
@@ -77,7 +77,8 @@ RICCATI_RTOL = 1e-7
 HYPERBOLIC_RTOL = 1e-10
 #: Computed eigenvalues with |Re| <= NEAR_AXIS_RTOL |lambda| are checked by F (crossing_free).
 NEAR_AXIS_RTOL = 1e-6
-#: X counts as PSD if lambda_min(X) >= -X_PSD_RTOL * lambda_max(X).
+#: Pre-screen of a Schur X (lambda_min >= -X_PSD_RTOL lambda_max) and the margin an infeasibility
+#: certificate needs; the acceptance of X as PSD uses its error bound (psd_tolerance).
 X_PSD_RTOL = 1e-6
 #: Relative singular-value threshold of the PBH and rank tests.
 RANK_RTOL = 1e-9
@@ -506,13 +507,36 @@ def _check(game: _Game, X: np.ndarray, gamma_s: float):
     res = game.residual(X, gamma_s)
     if not res <= RICCATI_RTOL:
         return f"residual {res:.2e}", res
-    xe = np.linalg.eigvalsh(X)
-    if xe[0] < -X_PSD_RTOL * max(abs(xe[-1]), 1e-300):
-        return "x_not_psd", res
-    Aw = game.Ab + (game.S1 / gamma_s ** 2 - game.S2) @ X   # = A + B2 K + gamma^-2 B1B1'X
-    if not np.linalg.eigvals(Aw).real.max() < 0:
+    S = game.S1 / gamma_s ** 2 - game.S2
+    Aw = game.Ab + S @ X                                   # = A + B2 K + gamma^-2 B1B1'X
+    if stability_class(Aw)[0] != "stable":                 # beyond its rounding band
         return "not_stabilising", res
+    xe = np.linalg.eigvalsh(X)
+    if xe[0] < -psd_tolerance(game, X, S, Aw, xe):
+        return "x_not_psd", res
     return "ok", res
+
+
+def psd_tolerance(game: _Game, X: np.ndarray, S: np.ndarray, Aw: np.ndarray,
+                  xe: np.ndarray) -> float:
+    """How negative lambda_min(X) may be for X to count as PSD: the error bound of X.
+
+    X is exact to first order up to E, the Newton correction Aw'E + E Aw = -Res (Res the
+    residual of (R1)); its eigenvalues are then exact to ||E||_2 (Weyl), and rounding in
+    eigvalsh adds n eps lambda_max. The bound is 10 ||E||_2 + 10 n eps lambda_max(X): the
+    singular PSD X of weightings that leave some directions unseen carries rounding on its
+    zero eigenvalues, which E bounds; an indefinite X (the other failure) has |lambda_min|
+    ~ |X|, far outside. (A fixed 1e-6 lambda_max(X) was used before; the bound is tighter
+    where X is accurate and honest where it is not.)"""
+    n = X.shape[0]
+    lam_max = max(abs(xe[-1]), 1e-300)
+    Res = game.Ab.T @ X + X @ game.Ab + X @ S @ X + game.Q
+    try:
+        E = sla.solve_continuous_lyapunov(Aw.T, -0.5 * (Res + Res.T))
+        err = float(np.linalg.norm(E, 2)) if np.all(np.isfinite(E)) else np.inf
+    except (np.linalg.LinAlgError, ValueError):
+        err = np.inf
+    return 10.0 * err + 10.0 * n * np.finfo(float).eps * lam_max
 
 
 #: Relative sizes (of max|Q|) of the regularisation Q + eps I used to start Newton.
