@@ -121,11 +121,24 @@ def test_hinf_norm_simple_system():
 #: draw 4 quadratic, where Clarabel stops with status optimal_inaccurate (an LMI limitation).
 LMI_CASES = [(i, w) for i in range(5) for w in ("quadratic", "literal")
              if (i, w) != (4, "quadratic")]
-#: On these ill-conditioned weightings Clarabel stops above the infimum by up to 8.3e-4
-#: relative (measured: draw 1 literal 6861.9985 vs 6856.3179; its own gain has the verified
-#: norm 6861.998, so the LMI value is a feasible point, not gamma_min); the Riccati bracket
-#: [gamma_lower, gamma_min] is checked against the LMI from both sides instead.
-LMI_RANDOM_RTOL = 1e-3
+#: On these ill-conditioned weightings Clarabel stops above the infimum by up to 1.2e-3
+#: relative (measured: draw 1 literal, 8.3e-4 to 1.2e-3 depending on the BLAS kernel; its own
+#: gain has a verified norm equal to the LMI value, so that value is a feasible point, not
+#: gamma_min). The Riccati bracket [gamma_lower, gamma_min] is checked against the LMI from
+#: both sides instead: from below by the LMI's certificate, from above by weak duality, the
+#: optimum lying at most tol (1 + ||Z_s||_F + ||W_s||_F) below the scaled value the solver
+#: stopped at (absolute gap and relative dual residual tol; see test_lmi_certificate.py).
+#: The estimate is exact only up to the norms Clarabel divides its residuals by (its own data
+#: and iterate norms in CVXPY's svec variables, off-diagonals scaled by sqrt 2), so a factor 2
+#: is allowed on it: measured excess / estimate <= 1.01 over four BLAS kernels (draw 1
+#: literal: 1.22e-3 for 1.21e-3 under Haswell, 1.11e-3 for 1.22e-3 under Prescott).
+LMI_DUALITY_FACTOR = 2.0
+
+
+def lmi_duality_bound(lmi) -> float:
+    """Relative distance of the LMI value above the infimum that weak duality allows."""
+    zs, ws, gs = lmi.info["Z_scaled"], lmi.info["W_scaled"], lmi.info["gamma_scaled"]
+    return lmi.info["solver_tol"] * (1 + np.linalg.norm(zs) + np.linalg.norm(ws)) / gs
 
 
 @pytest.fixture(scope="module")
@@ -155,7 +168,8 @@ def test_random_weightings_lmi_vs_riccati(random_lmi, case):
     assert ric.gamma_min <= lmi.gamma * (1 + 1e-6)
     v_lmi = verify_state_feedback(*data, lmi.K, lmi.gamma, Z=lmi.Z, W=lmi.W)
     assert v_lmi["hinf_norm"] >= ric.gamma_lower * (1 - 1e-6)
-    assert lmi.gamma == pytest.approx(ric.gamma_min, rel=LMI_RANDOM_RTOL)
+    # the Riccati bracket's own width (rtol 1e-7) is added to the duality bound
+    assert lmi.gamma <= ric.gamma_min * (1 + LMI_DUALITY_FACTOR * lmi_duality_bound(lmi) + 1e-7)
 
 
 def test_random_weighting_former_failure(random_lmi):

@@ -27,6 +27,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..errors import ModelStructureError, SolverError
+from ..numerics.stability import eigenvalue_bands, require_hurwitz
 
 #: Relative tolerance of "on the imaginary axis" for Hamiltonian eigenvalues.
 IMAG_AXIS_RTOL = 1e-9
@@ -58,11 +59,8 @@ def hinf_norm(A, B, C, D=None, rtol: float = 1e-8, max_iter: int = 60) -> dict[s
     B = np.asarray(B, float).reshape(A.shape[0], -1)
     C = np.asarray(C, float).reshape(-1, A.shape[0])
     D = np.zeros((C.shape[0], B.shape[1])) if D is None else np.asarray(D, float)
-    poles = np.linalg.eigvals(A)
-    if not poles.real.max() < 0:
-        raise ModelStructureError(
-            f"the H-inf norm is infinite: the system is not Hurwitz (largest real part "
-            f"{poles.real.max():.3g})")
+    poles = require_hurwitz(A, "system whose H-inf norm is asked", advice=(
+        ": the H-inf norm is infinite or undefined"))
     A, B, C = _balance(A, B, C)
     # initial lower bound: omega = 0, infinity (sigma(D)) and the pole frequencies
     cand = np.unique(np.concatenate([[0.0], np.abs(poles.imag), np.abs(poles)]))
@@ -91,6 +89,14 @@ def hinf_norm(A, B, C, D=None, rtol: float = 1e-8, max_iter: int = 60) -> dict[s
         # frequencies and midpoints are tested too (sigma_max values are exact lower
         # bounds, so extra candidates can only make the result safer)
         near = np.abs(ev.real) < NEAR_AXIS_RTOL * np.maximum(np.abs(ev), 1e-300)
+        if not on_axis.any() and not near.any():
+            # before certifying gamma, every eigenvalue whose rounding band reaches the axis
+            # is a candidate too: on a near-degenerate gain (|K| 2.4e11, ||H|| 1e19) the
+            # crossing pair at 63.6j / 75.3j carried real parts 0.13 .. 0.16 (2e-3 |lambda|)
+            # inside bands of 0.41, and the norm came out 2.7e-4 low (264.2424 for 264.3150)
+            evb, beta = eigenvalue_bands(H)
+            near = np.abs(evb.real) <= beta
+            ev = evb
         if not on_axis.any() and not near.any():
             return {"norm": float(gamma), "lower": float(lower), "peak_rad_s": peak}
         w = np.sort(np.unique(np.round(np.abs(ev[on_axis | near].imag), 12)))
