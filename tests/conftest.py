@@ -44,6 +44,8 @@ SLOW = frozenset({
 SLOW_FIXTURES = frozenset({
     "quick_report",   # ``reproduce --quick`` (test_report.py, test_html_report.py): ~12 s
     "random_lmi",     # five random weightings solved by the LMI route (test_l2.py): ~7 s
+    "records",        # seeded records under three OpenBLAS kernels (test_reproducibility.py)
+    "sdp_case",       # the covariance SDP solved once (test_lmi_certificate.py): ~6 s
 })
 
 
