@@ -56,11 +56,15 @@ def test_misspecified_constant_R_akf_wins(loop, name, bound):
 
 
 def test_mean_estimate_r_degrades_the_filter(loop):
-    run = _run(loop, "nominal", filters={"kf": KalmanFilter(),
-                                         "akf": SageHusaFilter(estimate_mean=True)})
+    plant, ctrl = loop
+    run = run_scenario(plant, ctrl, "nominal", seeds=list(range(12)), duration_s=30.0,
+                       sensor_noise="paper_inferred",
+                       filters={"kf": KalmanFilter(), "akf": SageHusaFilter(estimate_mean=True)})
     m, se = _ratio(run)
-    # subtracting the running innovation mean hurts: measured 1.47 +- 0.12 (se) on the
-    # signals, and J over the 22 states ~8 (the slow road states are no longer corrected)
+    # subtracting the running innovation mean hurts: measured 1.61 +- 0.16 (se, 12 seeds;
+    # per-seed ratios 1.1 .. 3.0) on the signals, and J over the 22 states ~8 (the slow road
+    # states are no longer corrected); 12 seeds give the 3-se test its power (4 gave 1.38 +-
+    # 0.19, too few to tell)
     assert m - 3 * se > 1.0
 
 

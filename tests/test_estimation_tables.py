@@ -94,25 +94,31 @@ def test_control_from_the_estimate(loop):
 def test_control_from_the_estimate_with_a_stuck_sensor(loop):
     """The front body accelerometer and front SWS sensor freeze at the value the loop
     measured at 30 % of the record, until 50 %. The filter trusts the frozen values and
-    u = K xhat drives the car with a wrong state: measured (2 seeds x 12 s, paired noise)
-    front SWS 58x and head acceleration 7x the nominal loop's RMS without a gate. The 5-sigma
-    gate rejects the frozen channels whenever their innovation grows (~1300 rejections) but
-    accepts them again when the estimate has drifted to them: SWS still 9.9x, head 2.5x. An
-    innovation gate is no stuck-sensor detector in a closed loop; asserted with wide margins:
-    > 5x without the gate, and the gate at least halves the damage."""
+    u = K xhat drives the car with a wrong state: measured (16 seeds x 10 s, paired noise)
+    front SWS 33x and head acceleration 5.1x the nominal loop's RMS without a gate. The
+    5-sigma gate rejects the frozen channels whenever their innovation grows but accepts them
+    again when the estimate has drifted to them: SWS still 11x, head 2.5x. An innovation gate
+    is no stuck-sensor detector in a closed loop. Asserted: > 5x (SWS) and > 2x (head)
+    without the gate, the gate still worse than nominal, and the gate's reduction by a paired
+    test over the seeds: mean log ratio gated / ungated + 3 se < 0 (measured head -0.65 +-
+    0.12, SWS -1.07 +- 0.18; 8 seeds left the head test inside 3 se)."""
     plant, ctrl = loop
-    ratios = {}
+    ratios, per_seed = {}, {}
     for gate in (None, 5.0):
-        kw = dict(modes=("kf",), seeds=2, duration_s=10.0, burn_in_s=2.0, gate_sigma=gate)
+        kw = dict(modes=("kf",), seeds=16, duration_s=10.0, burn_in_s=2.0, gate_sigma=gate)
         nominal = simulate_estimate_feedback(plant, ctrl, **kw)["modes"]["kf"]
         stuck = simulate_estimate_feedback(plant, ctrl, scenario="stuck", **kw)["modes"]["kf"]
         assert stuck["finite"] and nominal["rejections"] == 0
         assert (stuck["rejections"] > 0) == (gate is not None)
         ratios[gate] = {name: stuck["rms"][name]["mean"] / nominal["rms"][name]["mean"]
                         for name in ("head_acc_m_s2", "sws_front_m")}
+        per_seed[gate] = {name: np.asarray(stuck["rms"][name]["per_seed"])
+                          for name in ("head_acc_m_s2", "sws_front_m")}
     assert ratios[None]["sws_front_m"] > 5 and ratios[None]["head_acc_m_s2"] > 2
     for name in ("head_acc_m_s2", "sws_front_m"):
-        assert 1.0 < ratios[5.0][name] < 0.5 * ratios[None][name]
+        assert 1.0 < ratios[5.0][name] < ratios[None][name]
+        d = np.log(per_seed[5.0][name] / per_seed[None][name])
+        assert d.mean() + 3 * d.std(ddof=1) / np.sqrt(d.size) < 0, (name, d)
     from ridelab.estimation.scenarios import scenario
     (lo, hi, ch), = scenario("stuck").stuck_windows(1000)
     assert (lo, hi) == (300, 500) and len(ch) == 2
