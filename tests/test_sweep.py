@@ -1,12 +1,13 @@
 """Scenario sweeps: tidy table, physics of the scenarios, executors agree, errors."""
 
+import dataclasses
 import math
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from ridelab.controllers import evaluate
+from ridelab.controllers import Passive, evaluate
 from ridelab.controllers.l2 import PAPER_RHO, L2GainDesign
 from ridelab.errors import ParameterError
 from ridelab.models import driver_seat_half_car
@@ -62,10 +63,28 @@ def test_road_class_scales_rms_by_sqrt_roughness(table):
     assert np.allclose(c["rms"][nz] / b["rms"][nz], 2.0, rtol=1e-5, atol=0)
     r_b = b["ratio_to_passive"].dropna().astype(float)
     assert np.allclose(r_b, c["ratio_to_passive"].loc[r_b.index].astype(float), rtol=1e-5)
+    # passive: the only change is the road-noise gain x 2, so each RMS doubles up to the
+    # rounding of sqrt(c P c'), P from a Lyapunov solve: relative error <= 2 n eps kappa with
+    # kappa = |c| |P| |c|' / (c P c') the quadratic form's condition number (head acceleration
+    # cancels positions against velocities: kappa up to 3e7 here), times 4 for the solve and
+    # the square root on both sides (measured 5e-9 .. 2.4e-8, kernel-dependent)
+    from ridelab.analysis import state_covariance
     passive = table[table.controller == "passive"]
-    pb = passive[passive.road_class == "B"]["rms"].to_numpy()
-    pc = passive[passive.road_class == "C"]["rms"].to_numpy()
-    assert np.allclose(pc[pb > 0] / pb[pb > 0], 2.0, rtol=1e-9)
+    for v in (20.0, 30.0):
+        pb = passive[(passive.road_class == "B") & (passive.speed_m_s == v)]
+        pc = passive[(passive.road_class == "C") & (passive.speed_m_s == v)]
+        params = paper_parameters()
+        road = dataclasses.replace(params.road, speed_m_s=v)
+        cl = Passive().closed_loop(driver_seat_half_car(dataclasses.replace(params, road=road),
+                                                       rear_delay="pade"))
+        P = state_covariance(cl)
+        for (_, rb), (_, rc) in zip(pb.iterrows(), pc.iterrows()):
+            if rb["rms"] == 0:
+                continue
+            c = cl.C[cl.index("output", rb["signal"])]
+            kappa = (np.abs(c) @ np.abs(P) @ np.abs(c)) / (c @ P @ c)
+            tol = 4 * 2 * cl.n_states * np.finfo(float).eps * kappa
+            assert rc["rms"] / rb["rms"] == pytest.approx(2.0, rel=tol), (rb["signal"], tol)
 
 
 def test_processes_give_the_same_table(table):
