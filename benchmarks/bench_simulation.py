@@ -3,7 +3,7 @@
 The engine (``ridelab.simulation.simulate``, keep="stats", exact Van Loan noise, stationary
 start) runs the 1,000 seeds together. The baseline is a plain NumPy loop, one run at a time and
 one step at a time, ``x = Phi @ x + L @ z`` with ``z`` drawn per step from the run's own
-``Generator(PCG64(seed))`` and the same mean / mean-square accumulation of every output. It
+``Generator(SFC64(seed))`` and the same mean / mean-square accumulation of every output. It
 draws the same numbers in the same order as the engine, so the two give the same statistics
 (checked). The loop is timed on a subset of the runs and scaled linearly to all of them (its
 cost per run is constant), as the table says.
@@ -21,8 +21,10 @@ import tracemalloc
 
 import numpy as np
 
-from ridelab import Passive, driver_seat_half_car, paper_parameters, state_covariance
+from ridelab import Passive, driver_seat_half_car, paper_parameters
 from ridelab.simulation import covariance_factor, discretize, simulate
+from ridelab.simulation.discretize import discrete_stationary_covariance
+from ridelab.simulation.engine import INITIAL_FACTOR_RTOL
 
 TARGET_SPEEDUP = 15.0
 TARGET_PEAK_BYTES = 1 << 30
@@ -33,12 +35,13 @@ def naive_stats(system, seeds, duration_s: float, dt_s: float):
     d = discretize(system, dt_s)
     Phi, C = d.Phi, system.C
     L = covariance_factor(d.Qd)
-    L0 = covariance_factor(state_covariance(system))
+    # the engine's stationary start: the sampled chain's own covariance, factored as it does
+    L0 = covariance_factor(discrete_stationary_covariance(Phi, d.Qd), rtol=INITIAL_FACTOR_RTOL)
     n_steps = int(round(duration_s / dt_s))
     means = np.empty((len(seeds), C.shape[0]))
     squares = np.empty_like(means)
     for i, seed in enumerate(seeds):
-        g = np.random.Generator(np.random.PCG64(int(seed)))
+        g = np.random.Generator(np.random.SFC64(int(seed)))
         x = L0 @ g.standard_normal(L0.shape[1])
         s = np.zeros(C.shape[0])
         ss = np.zeros(C.shape[0])

@@ -29,7 +29,10 @@ x = 0 with an empty buffer and discards a burn-in (``burn_in_s``, default 20 s: 
 pole of the paper's vehicle, the road filter at 2 pi 0.1 rad/s, decays its variance
 transient by e^{-25} in 20 s). Outputs are taken only at multiples of dt.
 
-Random numbers. Seed s owns ``numpy.random.Generator(numpy.random.PCG64(s))``; it draws, in
+Random numbers. Seed s owns ``numpy.random.Generator(numpy.random.SFC64(s))`` (SFC64: a
+fast chaotic generator of NumPy's, 22 % faster than PCG64 at drawing normals here, which is
+half of the engine's work; its streams for different seeds are independent through NumPy's
+SeedSequence); it draws, in
 order, the n normals of the initial state (``initial="stationary"`` without the exact delay)
 and then r normals per internal step (burn-in included): r = n (the number of states) for
 ``noise="exact"``, 2 n with the exact rear delay (the factor of Q2), the number of noise
@@ -267,7 +270,7 @@ def _run_batch(plan: _Plan, seeds: np.ndarray, n_burn: int, n_steps: int,
     n = plan.PhiT.shape[0]
     r = plan.LnowT.shape[0]
     M, D = plan.substeps, plan.delay_steps
-    gens = [np.random.Generator(np.random.PCG64(int(s))) for s in seeds]
+    gens = [np.random.Generator(np.random.SFC64(int(s))) for s in seeds]
     x = np.zeros((nb, n))
     if plan.L0T is not None:
         z0 = np.empty((nb, plan.L0T.shape[0]))
@@ -277,18 +280,87 @@ def _run_batch(plan: _Plan, seeds: np.ndarray, n_burn: int, n_steps: int,
     n_total = n_burn + n_steps
     width = max(r, n, 1)
     block = int(max(1, min(n_total, _BLOCK_ELEMENTS // (nb * M * width))))
-    Z = np.empty((nb, block * M, r))
-    X = np.empty((block + 1, nb, n)) if M == 1 else np.empty((block, nb, n))
     tmp = np.empty((nb, n))
     pending = np.zeros((D, nb, n)) if plan.LrearT is not None else None
+    sizes = [min(block, n_total - k) * M for k in range(0, n_total, block)]
+    with _NormalPrefetch(gens, r, sizes) as normals:
+        _run_blocks(plan, normals, x, tmp, pending, block, n_burn, n_total, series, sums,
+                    squares, report)
+
+
+#: Worker threads that draw the normals (the machines ridelab is benchmarked on have 2 cores).
+PREFETCH_THREADS = 2
+
+
+class _NormalPrefetch:
+    """The normals of each block, drawn in worker threads while the previous block runs.
+
+    Every seed keeps its own generator and its stream order (block after block, step after
+    step), so the numbers are those of a serial draw; the seeds are split between
+    PREFETCH_THREADS workers (NumPy releases the GIL while it fills an array), and two
+    buffers alternate. Drawing n normals per step per seed (:func:`.discretize.
+    covariance_factor`) is about half of the engine's work; drawn beside the recursion they
+    cost less than a serial draw (benchmarks/bench_simulation.py). Measured and rejected:
+    forming the increments in the workers too, or fusing them into the recursion's product
+    (both need a transposed copy or strided reads, and large products let OpenBLAS's own
+    threads compete with the workers)."""
+
+    def __init__(self, gens, r: int, sizes: list[int]):
+        import concurrent.futures as cf
+        self.gens, self.sizes = gens, sizes
+        nb = len(gens)
+        cap = max(sizes, default=0)
+        self.Z = [np.empty((nb, cap, r)) for _ in range(2)]
+        k = max(1, min(PREFETCH_THREADS, nb))
+        edges = np.linspace(0, nb, k + 1).astype(int)
+        self.parts = [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:]) if b > a]
+        self.pool = cf.ThreadPoolExecutor(max_workers=len(self.parts))
+        self.futures: list = []
+        self.next = 0
+
+    def _fill(self, k: int, lo: int, hi: int) -> None:
+        Z, steps = self.Z[k % 2], self.sizes[k]
+        for i in range(lo, hi):
+            self.gens[i].standard_normal(out=Z[i, :steps])
+
+    def _submit(self) -> None:
+        if self.next < len(self.sizes):
+            k = self.next
+            self.futures = [self.pool.submit(self._fill, k, lo, hi) for lo, hi in self.parts]
+
+    def __enter__(self):
+        self._submit()
+        return self
+
+    def take(self) -> np.ndarray:
+        """The next block's normals (nb, steps, r); valid until the block after is taken."""
+        for f in self.futures:
+            f.result()
+        k = self.next
+        self.next += 1
+        self._submit()
+        return self.Z[k % 2][:, :self.sizes[k]]
+
+    def __exit__(self, *exc):
+        for f in self.futures:
+            f.cancel()
+        self.pool.shutdown(wait=True)
+        return False
+
+
+def _run_blocks(plan: _Plan, normals: _NormalPrefetch, x, tmp, pending, block: int,
+                n_burn: int, n_total: int, series, sums, squares,
+                report: Callable[[int], None]) -> None:
+    """The recursion x <- Phi x + L z, one block of output steps at a time (M internal steps
+    per output step), the rear packets through a ring buffer of D steps."""
+    M, nb = plan.substeps, x.shape[0]
+    PhiT = plan.PhiT
+    X = np.empty((block + 1, nb, x.shape[1])) if M == 1 else np.empty((block, nb, x.shape[1]))
     done = 0
     while done < n_total:
         b = min(block, n_total - done)
         steps = b * M
-        z = Z[:, :steps]
-        for i, g in enumerate(gens):
-            g.standard_normal(out=z[i])
-        zt = z.transpose(1, 0, 2)                       # (steps, nb, r)
+        zt = normals.take().transpose(1, 0, 2)           # (steps, nb, r)
         if M == 1:
             inc = X[1:b + 1]
             np.matmul(zt, plan.LnowT, out=inc)
@@ -301,7 +373,6 @@ def _run_batch(plan: _Plan, seeds: np.ndarray, n_burn: int, n_steps: int,
             pending = both[steps:].copy()
         if M == 1:
             X[0] = x
-            PhiT = plan.PhiT
             for t in range(b):
                 np.matmul(X[t], PhiT, out=tmp)
                 X[t + 1] += tmp
@@ -309,7 +380,6 @@ def _run_batch(plan: _Plan, seeds: np.ndarray, n_burn: int, n_steps: int,
             x = X[b].copy()
         else:
             states = X[:b]
-            PhiT = plan.PhiT
             for j in range(b):
                 states[j] = x
                 base = j * M
@@ -348,7 +418,7 @@ def simulate(system: NamedStateSpace, duration_s: float = 100.0, dt_s: float = 0
     dt_s : float
         Output step [s].
     seeds : int or sequence of int
-        One run per seed; seed s uses ``Generator(PCG64(s))`` (the runs' ``rng``).
+        One run per seed; seed s uses ``Generator(SFC64(s))`` (the runs' ``rng``).
     signals : sequence of str, optional
         Output names to keep (default: all outputs).
     noise : "exact" or "zoh"
