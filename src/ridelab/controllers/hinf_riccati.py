@@ -181,8 +181,8 @@ def check_state_feedback_structure(A, B1, B2, C1, D12) -> dict[str, Any]:
             f"D12 (the direct effect of the control inputs on the performance output) must "
             f"have full column rank {D12s.shape[1]}; its singular values are {sv}. Add an "
             f"input penalty (regularise_d12 / L2GainDesign(input_penalty=...)).")
-    ev, beta = eigenvalue_bands(As)
     anorm = max(np.linalg.norm(np.hstack([As, B2s]), 2), 1e-300)
+    ev, beta = eigenvalue_bands(As, near=RANK_RTOL * anorm)
     bad = []
     # every eigenvalue not clearly in the open left half plane is PBH-tested; sigma_min of
     # [A - lambda I, B2] at the computed lambda differs from its value at the exact one by at
@@ -225,7 +225,7 @@ def lq_axis_eigenvalues(Hlq: np.ndarray) -> np.ndarray:
     0 depending on the BLAS kernel) is not resolved by double precision: it is left to the
     gamma-iteration, whose certificates do not depend on its computed pattern. Measured on
     the axis-zero weighting of the GA tests: |Re| / band = 2e-4 .. 2e-3 on four kernels."""
-    w, beta, resolved = eigenvalue_bands(Hlq, return_resolved=True)
+    w, beta, resolved = eigenvalue_bands(Hlq, return_resolved=True, near=0.0)
     return w[resolved & (np.abs(w.real) <= beta)]
 
 
@@ -530,13 +530,16 @@ def psd_tolerance(game: _Game, X: np.ndarray, S: np.ndarray, Aw: np.ndarray,
     where X is accurate and honest where it is not.)"""
     n = X.shape[0]
     lam_max = max(abs(xe[-1]), 1e-300)
+    floor = 10.0 * n * np.finfo(float).eps * lam_max
+    if xe[0] >= -floor:
+        return floor                       # PSD to rounding: no error bound needed
     Res = game.Ab.T @ X + X @ game.Ab + X @ S @ X + game.Q
     try:
         E = sla.solve_continuous_lyapunov(Aw.T, -0.5 * (Res + Res.T))
         err = float(np.linalg.norm(E, 2)) if np.all(np.isfinite(E)) else np.inf
     except (np.linalg.LinAlgError, ValueError):
         err = np.inf
-    return 10.0 * err + 10.0 * n * np.finfo(float).eps * lam_max
+    return 10.0 * err + floor
 
 
 #: Relative sizes (of max|Q|) of the regularisation Q + eps I used to start Newton.

@@ -40,7 +40,7 @@ from ..errors import ModelStructureError, NumericallyMarginalError
 ROUNDING_FACTOR = 10.0
 
 
-def eigenvalue_bands(A: np.ndarray, return_resolved: bool = False):
+def eigenvalue_bands(A: np.ndarray, return_resolved: bool = False, near: float | None = None):
     """(eigenvalues, rounding bands beta) of a square real matrix (see the module docstring).
 
     beta_i bounds |computed - exact| of eigenvalue i to first order (square-root bound for a
@@ -48,8 +48,20 @@ def eigenvalue_bands(A: np.ndarray, return_resolved: bool = False):
     mask of the eigenvalues whose first-order band is below the square-root cap: the others
     belong to nearly defective clusters (Jordan-like blocks split by rounding, perturbed by
     up to (e ||A||^(k-1))^(1/k) for a block of size k) whose computed positions are not
-    resolved by double precision, so no decision may rest on them individually."""
+    resolved by double precision, so no decision may rest on them individually.
+
+    With ``near`` = d >= 0, a cheaper answer when no eigenvalue has |Re| <= cap + d (cap the
+    square-root bound, the largest band any eigenvalue can have): the eigenvalues without
+    eigenvectors, every band set to cap (an upper bound) and every eigenvalue resolved.
+    Decisions about the eigenvalues within d of the imaginary axis are then the same."""
     A = np.asarray(A, float)
+    if near is not None and A.size and np.all(np.isfinite(A)):
+        Ab, _ = sla.matrix_balance(A, permute=False)
+        w = sla.eigvals(Ab, check_finite=False)
+        cap = np.sqrt(ROUNDING_FACTOR * np.finfo(float).eps) * np.linalg.norm(Ab, "fro")
+        if np.all(np.abs(w.real) > cap + near):
+            beta = np.full(w.size, cap)
+            return (w, beta, np.ones(w.size, bool)) if return_resolved else (w, beta)
     n = A.shape[0]
     if n == 0:
         out = np.zeros(0, complex), np.zeros(0)
@@ -83,6 +95,7 @@ def stability_class(A: np.ndarray) -> tuple[str, np.ndarray, np.ndarray]:
         if np.all(w.real + cap < 0):
             return "stable", w, np.full(w.size, cap)
     w, beta = eigenvalue_bands(A)
+    # (the cheap path above is eigenvalue_bands(A, near=...) specialised to the left half plane)
     if w.size == 0:
         return "stable", w, beta
     if not np.all(np.isfinite(w)):
