@@ -212,7 +212,7 @@ def cmd_structure(args) -> int:
     tol = DEFAULT_TOL if args.tol is None else args.tol
     rep = structure_report(params, tol=tol)
     out = {form: r.to_dict() for form, r in rep.items()}
-    out["tol"] = tol
+    out["tol"] = "automatic" if tol is None else tol
     text = "\n".join(
         f"{form:10s} states {r.n_states}  ctrb_u {r.ctrb_u}  ctrb_w {r.ctrb_w}  obsv {r.obsv}  "
         f"hidden_modes {r.hidden_modes}" for form, r in rep.items())
@@ -461,7 +461,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("structure", help="controllability, observability and hidden modes")
     _add_params_options(s)
-    s.add_argument("--tol", type=float, help="relative tolerance of the modal tests")
+    s.add_argument("--tol", type=float, help="one fixed relative threshold for the modal tests "
+                   "(default: automatic thresholds from each mode's conditioning)")
     s.add_argument("--json", action="store_true", help="JSON on stdout")
     s.set_defaults(func=cmd_structure)
 
@@ -538,6 +539,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         _say("ridelab: interrupted; what was computed so far has been written")
         return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        # the reader of stdout went away (`ridelab ... | head`): nothing left to say to it;
+        # point stdout at devnull so the interpreter's final flush does not fail again
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover
