@@ -42,7 +42,6 @@ from types import MappingProxyType
 from typing import Any, Mapping
 
 import numpy as np
-import scipy.linalg as sla
 
 from ..analysis import state_covariance
 from ..errors import ParameterError, SolverError

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
-from ..errors import ModelStructureError, SolverError
+from ..errors import SolverError
 from ..numerics.stability import eigenvalue_bands, require_hurwitz
 
 #: Relative tolerance of "on the imaginary axis" for Hamiltonian eigenvalues.

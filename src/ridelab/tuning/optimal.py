@@ -51,7 +51,6 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
 import numpy as np
-import scipy.linalg as sla
 from scipy.optimize import minimize
 
 from ..errors import ModelStructureError, ParameterError, SolverError
