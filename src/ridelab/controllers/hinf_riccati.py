@@ -214,7 +214,7 @@ def check_state_feedback_structure(A, B1, B2, C1, D12) -> dict[str, Any]:
     return {"d12_singular_values": sv / sc.cz, "pbh_checked_eigenvalues": int(check.sum())}
 
 
-def lq_axis_eigenvalues(Hlq: np.ndarray) -> np.ndarray:
+def lq_axis_eigenvalues(Hlq: np.ndarray, eigenvalues: np.ndarray | None = None) -> np.ndarray:
     """Eigenvalues of the LQ Hamiltonian (gamma = inf) that lie on the imaginary axis to
     within their rounding band (:func:`ridelab.numerics.stability.eigenvalue_bands`): the
     invariant zeros of [A - jwI, B2; C1, D12] on the axis (and hidden modes there).
@@ -224,13 +224,22 @@ def lq_axis_eigenvalues(Hlq: np.ndarray) -> np.ndarray:
     only through tiny weights: true zeros 0.005 (+-1 +-j), computed anywhere within ~0.1 of
     0 depending on the BLAS kernel) is not resolved by double precision: it is left to the
     gamma-iteration, whose certificates do not depend on its computed pattern. Measured on
-    the axis-zero weighting of the GA tests: |Re| / band = 2e-4 .. 2e-3 on four kernels."""
+    the axis-zero weighting of the GA tests: |Re| / band = 2e-4 .. 2e-3 on four kernels.
+
+    ``eigenvalues`` (of Hlq, already computed) settle the common case cheaply: when none has
+    |Re| within sqrt(10 eps) ||Hlq||_F (the largest band any eigenvalue can have, on the
+    unbalanced norm: larger than on the balanced one) there is nothing to resolve."""
+    if eigenvalues is not None and np.all(np.isfinite(Hlq)):
+        cap = np.sqrt(10.0 * np.finfo(float).eps) * np.linalg.norm(Hlq, "fro")
+        if np.all(np.abs(np.asarray(eigenvalues).real) > cap):
+            return np.zeros(0, complex)
     w, beta, resolved = eigenvalue_bands(Hlq, return_resolved=True, near=0.0)
     return w[resolved & (np.abs(w.real) <= beta)]
 
 
-def _raise_if_lq_axis_eigenvalues(Hlq: np.ndarray) -> None:
-    axis = lq_axis_eigenvalues(Hlq)
+def _raise_if_lq_axis_eigenvalues(Hlq: np.ndarray, eigenvalues: np.ndarray | None = None
+                                  ) -> None:
+    axis = lq_axis_eigenvalues(Hlq, eigenvalues)
     if axis.size:
         raise ModelStructureError(
             f"[A - jwI, B2; C1, D12] loses column rank on the imaginary axis (invariant zero "
@@ -255,6 +264,13 @@ class _Game:
         self.S2 = B2s @ self.Ri @ B2s.T
         self.H = np.block([[self.Ab, -self.S2], [-self.Q, -self.Ab.T]])
         self.evals = 0
+        self._lq_eigen = None
+
+    def lq_eigen(self) -> tuple[np.ndarray, np.ndarray]:
+        """Eigenvalues and right eigenvectors of the LQ Hamiltonian H(gamma = inf), once."""
+        if self._lq_eigen is None:
+            self._lq_eigen = np.linalg.eig(self.H)
+        return self._lq_eigen
 
     def hamiltonian(self, gamma: float) -> np.ndarray:
         H = self.H.copy()
@@ -397,7 +413,7 @@ def _modal_peak(game: _Game) -> tuple[float, float] | None:
     if game.B1s.shape[1] != 1:
         return None
     n = game.n
-    lam, V = np.linalg.eig(game.H)
+    lam, V = game.lq_eigen()
     U = np.concatenate([game.B1s[:, 0], np.zeros(n)])
     try:
         wu = np.linalg.solve(V, U)
@@ -764,7 +780,7 @@ def hinf_gamma_riccati(A, B1, B2, C1, D12, rtol: float = 1e-7, margin: float | N
         # the hyperbolicity of the LQ Hamiltonian is checked in any case (one eigenvalue
         # problem of the 2n x 2n H): an axis zero left to the iteration gives a gamma that
         # depends on the rounding (measured: 50 % apart between BLAS kernels)
-        _raise_if_lq_axis_eigenvalues(game.H)
+        _raise_if_lq_axis_eigenvalues(game.H, game.lq_eigen()[0])
     peak = _modal_peak(game)
     est, w_peak = peak if peak is not None else (None, None)
     method = "modal_peak"
