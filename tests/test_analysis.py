@@ -74,8 +74,23 @@ def test_exact_delay_covariance_against_a_long_pade_chain(params):
 
 
 def test_paper_form_has_no_stationary_covariance(params):
-    with pytest.raises(ModelStructureError, match="hidden mode"):
+    """Its double zero eigenvalue (a Jordan pair, split by rounding into +-1.6e-6) lies inside
+    its rounding band: numerically marginal, with the hint that applies to this form."""
+    from ridelab.errors import NumericallyMarginalError
+    with pytest.raises(NumericallyMarginalError, match="hidden mode"):
         state_covariance(Passive().closed_loop(paper_form(params)))
+
+
+def test_instability_of_a_minimal_model_gives_no_paper_form_hint(params):
+    """The paper-form advice is given only for a paper-form model (a minimal loop made
+    unstable by shifting its spectrum by +5 1/s)."""
+    from ridelab.models.statespace import NamedStateSpace
+    m = Passive().closed_loop(driver_seat_half_car(params))
+    loop = NamedStateSpace(m.A + 5.0 * np.eye(m.n_states), m.B, m.C, m.D, m.state_names,
+                           m.input_names, m.output_names, m.meta)
+    with pytest.raises(ModelStructureError, match="not asymptotically stable") as err:
+        state_covariance(loop)
+    assert "paper-form" not in str(err.value) and "minimal model" not in str(err.value)
 
 
 def test_output_covariance_is_symmetric_psd(passive):

@@ -24,14 +24,19 @@ from ..numerics.stability import require_hurwitz
 LYAPUNOV_RTOL = 1e-8
 
 
-def _check_hurwitz(A: np.ndarray, what: str = "system") -> None:
+#: Said only where it applies: a model in the paper's 24-state layout.
+PAPER_FORM_HINT = (" A paper-form model has a double zero eigenvalue (the hidden mode of x10): "
+                   "use the minimal model.")
+
+
+def _check_hurwitz(A: np.ndarray, what: str = "system", paper_form: bool = False) -> None:
     """Asymptotic stability decided beyond the rounding band of the eigenvalues
     (:func:`ridelab.numerics.stability.require_hurwitz`): ModelStructureError if unstable,
     NumericallyMarginalError if a mode lies within its band of the imaginary axis (an
-    undamped mode, or one damped below what double precision resolves)."""
-    require_hurwitz(A, what, advice=(
-        "; a stationary covariance does not exist. A paper-form model has a double zero "
-        "eigenvalue (the hidden mode of x10): use the minimal model."))
+    undamped mode, or one damped below what double precision resolves). The paper-form hint
+    is added only for a paper-form model."""
+    require_hurwitz(A, what, advice="; a stationary covariance does not exist."
+                    + (PAPER_FORM_HINT if paper_form else ""))
 
 
 def solve_sylvester_checked(A: np.ndarray, Q: np.ndarray) -> np.ndarray:
@@ -45,11 +50,12 @@ def solve_sylvester_checked(A: np.ndarray, Q: np.ndarray) -> np.ndarray:
     return X
 
 
-def lyapunov_covariance(A: np.ndarray, G: np.ndarray) -> np.ndarray:
-    """Stationary covariance P of dx = A x dt + G dW (A P + P A^T + G G^T = 0)."""
+def lyapunov_covariance(A: np.ndarray, G: np.ndarray, paper_form: bool = False) -> np.ndarray:
+    """Stationary covariance P of dx = A x dt + G dW (A P + P A^T + G G^T = 0).
+    ``paper_form``: A is in the paper's 24-state layout (only for the error's hint)."""
     A = np.asarray(A, float)
     G = np.asarray(G, float).reshape(A.shape[0], -1)
-    _check_hurwitz(A)
+    _check_hurwitz(A, paper_form=paper_form)
     P = solve_continuous_lyapunov_checked(A, G @ G.T)
     return 0.5 * (P + P.T)
 
@@ -65,12 +71,12 @@ def solve_continuous_lyapunov_checked(A: np.ndarray, Q: np.ndarray) -> np.ndarra
 
 
 def delayed_noise_covariance(A: np.ndarray, G_front: np.ndarray, G_rear: np.ndarray,
-                             delay_s: float) -> np.ndarray:
+                             delay_s: float, paper_form: bool = False) -> np.ndarray:
     """Stationary covariance when the rear input is the front white noise delayed exactly."""
     A = np.asarray(A, float)
     gf = np.asarray(G_front, float).reshape(-1, 1)
     gr = np.asarray(G_rear, float).reshape(-1, 1)
-    _check_hurwitz(A)
+    _check_hurwitz(A, paper_form=paper_form)
     Xff = solve_continuous_lyapunov_checked(A, gf @ gf.T)
     Xrr = solve_continuous_lyapunov_checked(A, gr @ gr.T)
     Xfr = solve_sylvester_checked(A, gf @ gr.T)
@@ -89,10 +95,12 @@ def state_covariance(system: NamedStateSpace) -> np.ndarray:
     if S.ROAD_NOISE not in noise:
         raise ModelStructureError(f"the system has no '{S.ROAD_NOISE}' input")
     gf = system.B[:, system.index("input", S.ROAD_NOISE)]
+    paper_form = system.meta.get("coordinates") == "paper_form"
     if S.ROAD_NOISE_REAR in noise:
         gr = system.B[:, system.index("input", S.ROAD_NOISE_REAR)]
-        return delayed_noise_covariance(system.A, gf, gr, float(system.meta["rear_delay_s"]))
-    return lyapunov_covariance(system.A, gf)
+        return delayed_noise_covariance(system.A, gf, gr, float(system.meta["rear_delay_s"]),
+                                        paper_form=paper_form)
+    return lyapunov_covariance(system.A, gf, paper_form=paper_form)
 
 
 def output_covariance(system: NamedStateSpace, outputs: Sequence[str] | None = None,
