@@ -8,7 +8,8 @@ sends deterministic work out) gives bit-identical results on any of them:
 * :class:`ProcessExecutor` - local worker processes (``workers=None``: all cores). Workers are
   started with the ``spawn`` method and the BLAS/OpenMP thread variables set to 1
   (``OMP_NUM_THREADS``, ``OPENBLAS_NUM_THREADS``, ``MKL_NUM_THREADS``, ...), so N workers
-  use N cores and do not oversubscribe them.
+  use N cores and do not oversubscribe them. Workers end with their parent, even when it is
+  killed by SIGKILL (:func:`_die_with_parent`).
 * :class:`DaskExecutor` - a Dask distributed cluster: ``scheduler="tcp://HOST:PORT"`` for an
   existing one, or an in-process ``LocalCluster`` (``n_workers``, one thread each; Dask's
   nanny sets the same thread variables to 1 by default). Dask is an optional extra
@@ -106,6 +107,39 @@ def _noop(_shared, chunk):
     return [os.getpid() for _ in chunk]
 
 
+#: Seconds between a worker's checks that its parent still exists.
+PARENT_POLL_S = 0.5
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """Worker initialiser: the worker ends when the process that started it ends, however it
+    ended (SIGKILL included, which runs no cleanup in the parent): on Linux the kernel sends
+    SIGKILL at the parent's death (prctl PR_SET_PDEATHSIG), and everywhere a daemon thread
+    polls the parent pid every PARENT_POLL_S and exits the worker once it has changed (the
+    orphan is re-parented)."""
+    import signal
+    import sys
+    import threading
+    import time
+
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+            ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent_pid:          # the parent died before the call above
+        os._exit(1)
+
+    def watch():
+        while True:
+            time.sleep(PARENT_POLL_S)
+            if os.getppid() != parent_pid:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="ridelab-parent-watch", daemon=True).start()
+
+
 class ProcessExecutor(Executor):
     """Local worker processes (spawn), BLAS threads pinned to 1 per worker."""
 
@@ -118,7 +152,9 @@ class ProcessExecutor(Executor):
             for k in THREAD_VARIABLES:
                 os.environ[k] = "1"
             self._pool = ProcessPoolExecutor(max_workers=self.n_workers,
-                                             mp_context=mp.get_context("spawn"))
+                                             mp_context=mp.get_context("spawn"),
+                                             initializer=_die_with_parent,
+                                             initargs=(os.getpid(),))
             # start every worker now, while the variables are set (spawn copies os.environ)
             list(self._pool.map(_noop, [None] * self.n_workers, [[0]] * self.n_workers))
         finally:
