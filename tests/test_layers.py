@@ -38,3 +38,15 @@ def test_library_does_not_import_paper_or_cli():
 
 def test_the_check_itself_catches_a_violation(tmp_path):
     assert _violates("ridelab.paper.reference") and not _violates("ridelab.models.paper_form")
+
+
+def test_import_ridelab_is_light():
+    """`import ridelab` loads neither scipy.signal, matplotlib, CVXPY nor numba (each is
+    imported where it is used), measured in a fresh interpreter."""
+    import subprocess
+    import sys
+    heavy = ("scipy.signal", "matplotlib", "cvxpy", "numba")
+    code = ("import sys, ridelab; print(','.join(m for m in %r if m in sys.modules))" % (heavy,))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "", f"import ridelab loaded {out}"

@@ -27,7 +27,6 @@ from __future__ import annotations
 from typing import Sequence
 
 import numpy as np
-import scipy.signal as ss
 
 from ..analysis.frequency import transfer_matrix
 from ..errors import ModelStructureError, ParameterError
@@ -69,6 +68,7 @@ def periodogram_psd(x, fs_hz: float = 100.0, axis: int = -1, name: str = "signal
     a = _as_signal(x, name, axis)
     fs = _check_fs(fs_hz, "periodogram_psd")
     n = a.shape[axis]
+    import scipy.signal as ss      # imported on use: `import ridelab` stays light
     return ss.periodogram(a, fs=fs, window="boxcar", nfft=n, detrend=False,
                           return_onesided=True, scaling="density", axis=axis)
 
@@ -90,6 +90,7 @@ def welch_psd(x, fs_hz: float = 100.0, segment_s: float = 20.0, overlap: float =
     if not (0 <= ov < 1):
         raise ParameterError("welch_psd", "overlap", "a fraction 0 <= overlap < 1", overlap)
     nper = int(min(a.shape[axis], max(2, round(seg * fs))))
+    import scipy.signal as ss
     return ss.welch(a, fs=fs, window="hann", nperseg=nper, noverlap=int(round(ov * nper)),
                     detrend=detrend, return_onesided=True, scaling="density", axis=axis)
 

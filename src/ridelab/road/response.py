@@ -24,7 +24,6 @@ from types import MappingProxyType
 from typing import Any, Mapping
 
 import numpy as np
-from scipy import signal as _signal
 
 from ..errors import ModelStructureError, ParameterError
 from ..params import _validate as v
@@ -239,6 +238,7 @@ def deterministic_road_response(params, profile: RoadProfile, duration_s: float,
         x0 = -np.linalg.solve(closed.A, closed.B @ U[0])
     else:
         x0 = np.zeros(closed.n_states)
+    from scipy import signal as _signal    # imported on use: `import ridelab` stays light
     _, y, _ = _signal.lsim((closed.A, closed.B, closed.C, closed.D), U, t, X0=x0,
                            interp=True)
     y = np.atleast_2d(y).reshape(n, closed.n_outputs)
