@@ -115,6 +115,13 @@ def _seeds(seeds: Any) -> np.ndarray:
     expected = ("an integer in [0, 2**63) or a non-empty sequence of distinct such integers")
     if isinstance(seeds, (bool, np.bool_)):
         raise ParameterError(_OWNER, "seeds", expected, seeds)
+    if isinstance(seeds, range):
+        # a range is taken as it is: its seeds are distinct by construction, and its bounds
+        # are checked without building a list of them
+        ends = (seeds[0], seeds[-1]) if seeds else (-1, -1)
+        if min(ends) < 0 or max(ends) >= 2 ** 63:
+            raise ParameterError(_OWNER, "seeds", expected, seeds)
+        return np.arange(seeds.start, seeds.stop, seeds.step, dtype=np.int64)
     if isinstance(seeds, Integral):
         items = [seeds]
     else:
@@ -417,8 +424,9 @@ def simulate(system: NamedStateSpace, duration_s: float = 100.0, dt_s: float = 0
         Recorded length [s]; the samples are t_k = k dt for k = 0 .. floor(duration/dt) - 1.
     dt_s : float
         Output step [s].
-    seeds : int or sequence of int
-        One run per seed; seed s uses ``Generator(SFC64(s))`` (the runs' ``rng``).
+    seeds : int, sequence of int or range
+        One run per seed; seed s uses ``Generator(SFC64(s))`` (the runs' ``rng``). A
+        ``range`` is turned into the seed array directly, never into a list.
     signals : sequence of str, optional
         Output names to keep (default: all outputs).
     noise : "exact" or "zoh"
