@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import sys
 from typing import Sequence
 
@@ -22,6 +23,15 @@ EXIT_INTERRUPTED = 130
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit 2, no usage dump of every option
         raise RidelabError(f"{self.prog}: {message} (see '{self.prog} --help')")
+
+    def parse_args(self, args=None, namespace=None):
+        """Parse, then check every numeric flag against its declared range (see _number)."""
+        ns = super().parse_args(args, namespace)
+        for owner, flag, dest, rng in getattr(ns, "_ranges", ()):
+            value = getattr(ns, dest, None)
+            if value is not None and not rng.accepts(value):
+                raise ParameterError(owner, flag, rng.expected(), value)
+        return ns
 
 
 def _say(msg: str) -> None:
@@ -45,6 +55,126 @@ def _json_default(o):
     if isinstance(o, complex):
         return [o.real, o.imag]
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+# -- declared ranges, lists and size limits ----------------------------------------------
+@dataclasses.dataclass(frozen=True)
+class _Range:
+    """The values a numeric flag accepts: finite (an integer if ``integer``), between ``lo``
+    and ``hi`` (None: unbounded), each end included unless ``lo_open`` / ``hi_open``."""
+
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+    integer: bool = False
+    unit: str = ""
+
+    def _text(self, x: float) -> str:
+        return str(int(x)) if self.integer else f"{x:g}"
+
+    def expected(self) -> str:
+        kind = "an integer" if self.integer else "a finite number"
+        lo, hi = self.lo, self.hi
+        if lo is not None and hi is not None:
+            text = (f"{kind} in {'(' if self.lo_open else '['}{self._text(lo)}, "
+                    f"{self._text(hi)}{')' if self.hi_open else ']'}")
+        elif lo is not None:
+            text = f"{kind} {'>' if self.lo_open else '>='} {self._text(lo)}"
+        elif hi is not None:
+            text = f"{kind} {'<' if self.hi_open else '<='} {self._text(hi)}"
+        else:
+            text = kind
+        return text + (f" [{self.unit}]" if self.unit else "")
+
+    def accepts(self, v: float) -> bool:
+        if not math.isfinite(v):
+            return False
+        if self.lo is not None and (v <= self.lo if self.lo_open else v < self.lo):
+            return False
+        return not (self.hi is not None and (v >= self.hi if self.hi_open else v > self.hi))
+
+
+_MAX_SEED = 2 ** 63 - 1
+#: Bounds of the genetic algorithm's sizes: its arrays grow with the population and each
+#: individual is one L2 design per generation, so beyond these a run would not end.
+_MAX_POPULATION = 100_000
+_MAX_GENERATIONS = 1_000_000
+#: The shortest estimation run: the estimation loop samples at 0.01 s and its tables average
+#: over the record and its halves.
+_ESTIMATION_MIN_DURATION_S = 0.1
+_SECONDS = _Range(0, lo_open=True, unit="s")
+_FRACTION = _Range(0, 1, lo_open=True, hi_open=True)
+_COUNT = _Range(1, integer=True)
+_SEED = _Range(0, _MAX_SEED, integer=True)
+
+
+def _number(p: argparse.ArgumentParser, flag: str, rng: _Range, **kw) -> None:
+    """``add_argument`` for a numeric flag; its range is checked after parsing (a value
+    outside it exits 2 naming the flag, the range and the value)."""
+    action = p.add_argument(flag, type=int if rng.integer else float, **kw)
+    p.set_defaults(_ranges=(*(p.get_default("_ranges") or ()), (p.prog, flag, action.dest,
+                                                                 rng)))
+
+
+def _items(owner: str, flag: str, text: str, expected: str) -> list[str]:
+    """A comma-separated list: non-empty, and no empty item (``""`` is not a default)."""
+    items = [t.strip() for t in text.split(",")]
+    if not all(items):
+        raise ParameterError(owner, flag, expected, text)
+    return items
+
+
+def _floats(owner: str, flag: str, text: str, expected: str) -> list[float]:
+    """A comma-separated list of finite numbers > 0."""
+    try:
+        values = [float(t) for t in _items(owner, flag, text, expected)]
+    except ValueError:
+        raise ParameterError(owner, flag, expected, text) from None
+    if not all(math.isfinite(v) and v > 0 for v in values):
+        raise ParameterError(owner, flag, expected, text)
+    return values
+
+
+def _check_output_file(owner: str, flag: str, path: str | None) -> None:
+    """Before any work: an output file must not be a folder and its folder must exist."""
+    from pathlib import Path
+    if path is None:
+        return
+    target = Path(path)
+    if not path.strip() or target.is_dir():
+        raise ParameterError(owner, flag, "a file name (not a folder)", path)
+    if not target.resolve().parent.is_dir():
+        raise ParameterError(owner, flag, "a file in an existing folder", path)
+
+
+#: Default limits of the size check that runs before anything is allocated: the estimated
+#: memory of the arrays and printed numbers, and the seed-steps (a seed-step is one sample
+#: of one seed, burn-in included; the engine runs about 4e6 of them a second on 2 cores, so
+#: 1e10 is about 40 minutes). ``--max-memory GIB`` and ``--max-steps N`` raise them.
+DEFAULT_MAX_MEMORY_GIB = 4.0
+DEFAULT_MAX_STEPS = 1e10
+_GIB = 2.0 ** 30
+
+
+def _add_limit_options(p: argparse.ArgumentParser) -> None:
+    _number(p, "--max-memory", _Range(0, lo_open=True, unit="GiB"), metavar="GIB",
+            default=DEFAULT_MAX_MEMORY_GIB, help="refuse a run whose estimated memory exceeds "
+            f"this (default {DEFAULT_MAX_MEMORY_GIB:g} GiB)")
+    _number(p, "--max-steps", _Range(1), metavar="N", default=DEFAULT_MAX_STEPS,
+            help="refuse a run of more seed-steps (seeds x samples, burn-in included; default "
+                 f"{DEFAULT_MAX_STEPS:g}, about 40 minutes on 2 cores)")
+
+
+def _check_size(args, owner: str, n_bytes: float, steps: float, what: str) -> None:
+    """Refuse before allocating: the estimate beyond --max-memory or --max-steps."""
+    if not n_bytes <= args.max_memory * _GIB:
+        raise ParameterError(owner, "--max-memory", f"at least {n_bytes / _GIB:.3g} [GiB], the "
+                             f"estimated memory of {what} (raise it, or ask for less)",
+                             args.max_memory)
+    if not steps <= args.max_steps:
+        raise ParameterError(owner, "--max-steps", f"at least {steps:.3g}, the seed-steps of "
+                             f"{what} (raise it, or ask for less)", args.max_steps)
 
 
 # -- shared options -----------------------------------------------------------------------
@@ -144,11 +274,8 @@ def cmd_analyze(args) -> int:
 
 
 def _parse_weights(text: str) -> list[float]:
-    try:
-        return [float(x) for x in text.split(",")]
-    except ValueError:
-        raise ParameterError("ridelab design l2", "--weights", "9 comma-separated numbers "
-                             "(rho_1..rho_9 of eq 55)", text) from None
+    return _floats("ridelab design l2", "--weights", text, "comma-separated finite numbers "
+                   "> 0 (rho_1..rho_9 of eq 55)")
 
 
 def cmd_design(args) -> int:
@@ -158,15 +285,16 @@ def cmd_design(args) -> int:
                               save_controller)
     from .controllers.storage import controller_to_dict
     from .models import driver_seat_half_car
+    _check_output_file(f"ridelab design {args.kind}", "--save", args.save)
     params = _load_params(args)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         if args.kind == "l2":
-            if args.weights and args.weights_from:
+            if args.weights is not None and args.weights_from is not None:
                 raise ParameterError("ridelab design l2", "--weights-from", "not combined "
                                      "with --weights", args.weights_from)
-            weights = (_parse_weights(args.weights) if args.weights
-                       else _tuned_weights(args.weights_from) if args.weights_from
+            weights = (_parse_weights(args.weights) if args.weights is not None
+                       else _tuned_weights(args.weights_from) if args.weights_from is not None
                        else list(PAPER_RHO))
             designer = L2GainDesign(weights=weights, weighting=args.weighting,
                                     method=args.method, margin=args.margin)
@@ -220,18 +348,78 @@ def cmd_structure(args) -> int:
     return 0
 
 
+#: Bound on the states of a closed loop in the size estimate (the 9-DOF plant with its Padé
+#: states has 22; an output feedback adds its own).
+_MAX_LOOP_STATES = 64
+#: Bytes of one printed number beyond its float64: the Python float, its list slot and text.
+_PRINTED_NUMBER_BYTES = 72
+
+
+def _simulate_plan(args, params) -> tuple[int, int, float, float]:
+    """(internal steps per dt M, delay steps D, samples, burn-in samples) from the arguments."""
+    from .simulation.engine import EXACT_DELAY_BURN_IN_S, _delay_steps
+    exact = params.road.rear_delay == "exact"
+    if args.burn_in is not None:
+        burn = args.burn_in
+    else:
+        burn = EXACT_DELAY_BURN_IN_S if (exact and args.initial == "stationary") else 0.0
+    n_steps, n_burn = args.duration / args.dt, burn / args.dt
+    if not exact or not args.seeds * (n_steps + n_burn) <= args.max_steps:
+        return 1, 0, n_steps, n_burn       # refused below whatever M and D
+    try:
+        M, D = _delay_steps(params.half_car.wheelbase_m / params.road.speed_m_s, args.dt)
+    except ParameterError as exc:
+        raise ParameterError("ridelab simulate", "--dt", exc.expected, args.dt) from None
+    return M, D, n_steps, n_burn
+
+
+def _simulate_size(args, n_sig: int, M: int, D: int, n_steps: float,
+                   n_burn: float) -> tuple[float, float]:
+    """Estimated bytes and seed-steps of ``simulate`` (float arithmetic: nothing is built).
+
+    Per seed: its seed, sums, squares, means, mean squares and RMS per signal, and the printed
+    numbers; per sample: the series (unless --stats-only) and the CSV's wide table (--out);
+    per batch: the states and the exact rear delay's line of D states; the normal blocks."""
+    from .simulation.engine import _BLOCK_ELEMENTS, DEFAULT_BATCH
+    n_seeds = float(args.seeds)
+    per_seed = 8 + 6 * 8 * n_sig + _PRINTED_NUMBER_BYTES * (n_sig + 1)
+    samples = n_seeds * n_steps
+    series = 0.0 if args.stats_only else samples * n_sig * 8
+    table = samples * (n_sig + 2) * 8 if args.out else 0.0
+    batch = min(n_seeds, DEFAULT_BATCH)
+    work = batch * _MAX_LOOP_STATES * 8 * (D + 4) + 6 * 8 * _BLOCK_ELEMENTS + 8 * n_steps
+    return n_seeds * per_seed + series + table + work, n_seeds * (n_steps + n_burn) * M
+
+
 def cmd_simulate(args) -> int:
+    from .models.signals import SIGNALS
     from .simulation import SimulationInterrupted, simulate
-    params = _load_params(args)
-    closed = _closed_loop(args, params)
-    if args.seeds < 1:
-        raise ParameterError("ridelab simulate", "--seeds", "an integer >= 1", args.seeds)
-    seeds = list(range(args.seed, args.seed + args.seeds))
-    signals = args.signals.split(",") if args.signals else None
-    keep = "stats" if (args.stats_only and not args.out) else "series"
+    owner = "ridelab simulate"
+    if args.seed + args.seeds - 1 > _MAX_SEED:
+        raise ParameterError(owner, "--seeds", f"an integer in [1, {_MAX_SEED - args.seed + 1}]"
+                             f" (the last seed --seed + --seeds - 1 below 2**63)", args.seeds)
+    if args.dt > args.duration:
+        raise ParameterError(owner, "--dt", f"a step no longer than --duration "
+                             f"{args.duration:g} [s]", args.dt)
     if args.stats_only and args.out:
-        raise ParameterError("ridelab simulate", "--stats-only", "not combined with --out "
+        raise ParameterError(owner, "--stats-only", "not combined with --out "
                              "(a CSV needs the time series)", True)
+    signals = None
+    if args.signals is not None:
+        expected = "distinct comma-separated signal names among " + ", ".join(SIGNALS)
+        signals = _items(owner, "--signals", args.signals, expected)
+        if len(set(signals)) != len(signals) or not set(signals) <= set(SIGNALS):
+            raise ParameterError(owner, "--signals", expected, args.signals)
+    _check_output_file(owner, "--out", args.out)
+    params = _load_params(args)
+    plan = _simulate_plan(args, params)
+    n_bytes, steps = _simulate_size(args, len(signals or SIGNALS), *plan)
+    _check_size(args, owner, n_bytes, steps,
+                f"{args.seeds} seed(s) x {plan[2] + plan[3]:.4g} sample(s) x "
+                f"{len(signals or SIGNALS)} signal(s)")
+    closed = _closed_loop(args, params)
+    seeds = range(args.seed, args.seed + args.seeds)
+    keep = "stats" if args.stats_only else "series"
     interrupted = None
     try:
         result = simulate(closed, duration_s=args.duration, dt_s=args.dt, seeds=seeds,
@@ -246,7 +434,8 @@ def cmd_simulate(args) -> int:
         _say(f"wrote {args.out}")
     rms = result.rms()
     out = {"controller": args.controller, "seeds": [int(s) for s in result.seeds],
-           "requested_seeds": seeds, "interrupted": interrupted is not None,
+           "requested_seeds": {"first": args.seed, "count": args.seeds},
+           "interrupted": interrupted is not None,
            "duration_s": args.duration, "dt_s": args.dt, "out": args.out,
            "rms": {k: [float(x) for x in v] for k, v in rms.items()}}
     _emit(out, args.json, "\n".join(f"{k:22s} " + " ".join(f"{x:.5g}" for x in v)
@@ -254,18 +443,51 @@ def cmd_simulate(args) -> int:
     return EXIT_INTERRUPTED if interrupted is not None else 0
 
 
-def _parse_grid(text: str) -> list[float]:
-    """'0.80:0.99:0.01' -> [0.80, 0.81, ..., 0.99] (inclusive)."""
-    import numpy as np
+def _grid_bounds(text: str) -> tuple[float, float, float, int]:
+    """'0.80:0.99:0.01' -> (0.80, 0.99, 0.01, 20): the bounds and the number of values,
+    checked before any value is made."""
     try:
         lo, hi, step = (float(x) for x in text.split(":"))
     except ValueError:
         raise ParameterError("ridelab estimate", "--sweep-forgetting", "START:STOP:STEP, e.g. "
                              "0.80:0.99:0.01", text) from None
-    if not (0 < lo <= hi < 1 and step > 0):
+    if not (0 < lo <= hi < 1 and 0 < step < 1):
         raise ParameterError("ridelab estimate", "--sweep-forgetting", "0 < START <= STOP < 1 "
-                             "and STEP > 0", text)
+                             "and 0 < STEP < 1", text)
+    return lo, hi, step, int(math.floor((hi - lo) / step + 0.5)) + 1
+
+
+def _parse_grid(text: str) -> list[float]:
+    """'0.80:0.99:0.01' -> [0.80, 0.81, ..., 0.99] (inclusive)."""
+    import numpy as np
+    lo, hi, step, _ = _grid_bounds(text)
     return [float(b) for b in np.round(np.arange(lo, hi + step / 2, step), 10)]
+
+
+#: Sample time of the estimation runs [s] (the library's default) and their burn-in with
+#: control from the estimate.
+_ESTIMATION_DT_S = 0.01
+_ESTIMATION_BURN_IN_S = 5.0
+#: Bytes per seed-step of one estimation run, measured with tracemalloc (about 1.1 kB for the
+#: truth, measurements and two filters; 0.27 kB more per forgetting factor of a sweep), with
+#: a margin.
+_ESTIMATION_BYTES_PER_STEP = 1500.0
+_SWEEP_BYTES_PER_STEP_AND_VALUE = 400.0
+
+
+def _estimate_size(args) -> tuple[float, float, str]:
+    n = args.seeds * args.duration / _ESTIMATION_DT_S
+    if args.sweep_forgetting is not None:
+        n_grid = _grid_bounds(args.sweep_forgetting)[3]
+        return (n * (_ESTIMATION_BYTES_PER_STEP + _SWEEP_BYTES_PER_STEP_AND_VALUE * n_grid),
+                n * (1 + n_grid), f"{args.seeds} seed(s) x {n / args.seeds:.4g} sample(s) x "
+                f"{n_grid} forgetting factor(s)")
+    if args.control_from_estimate:
+        n += args.seeds * _ESTIMATION_BURN_IN_S / _ESTIMATION_DT_S
+        return (n * _ESTIMATION_BYTES_PER_STEP, 3 * n,
+                f"{args.seeds} seed(s) x {n / args.seeds:.4g} sample(s) x 3 loops")
+    return (n * _ESTIMATION_BYTES_PER_STEP, 2 * n,
+            f"{args.seeds} seed(s) x {n / args.seeds:.4g} sample(s) x 2 filters")
 
 
 def cmd_estimate(args) -> int:
@@ -273,16 +495,15 @@ def cmd_estimate(args) -> int:
     from .estimation import KalmanFilter, SageHusaFilter
     from .estimation.control import simulate_estimate_feedback
     from .estimation.tables import compare_filters, forgetting_search
+    _check_size(args, "ridelab estimate", *_estimate_size(args))
     params = _load_params(args)
     controller = _controller(args.controller, params)
     if isinstance(controller, OutputFeedback):
         raise ParameterError("ridelab estimate", "--controller", "passive, l2 or a saved state "
                              "feedback (the LQG carries its own filter)", args.controller)
     plant = _plant_for(controller, params)
-    if args.seeds < 1:
-        raise ParameterError("ridelab estimate", "--seeds", "an integer >= 1", args.seeds)
     common = dict(seeds=args.seeds, duration_s=args.duration, sensor_noise=args.sensors)
-    if args.sweep_forgetting:
+    if args.sweep_forgetting is not None:
         grid = _parse_grid(args.sweep_forgetting)
         _say(f"forgetting-factor search over {len(grid)} values, {args.seeds} seed(s) ...")
         out = forgetting_search(plant, controller, grid=grid, scenario=args.scenario, **common)
@@ -309,6 +530,10 @@ def cmd_estimate(args) -> int:
 
 def cmd_design_optimal(args) -> int:
     from .tuning import commands
+    for flag, text in (("--minimize", args.minimize), ("--subject-to", args.subject_to)):
+        if not text.strip():
+            raise ParameterError("ridelab design optimal", flag, "a non-empty expression "
+                                 "(see 'ridelab design optimal --help')", text)
     params = _load_params(args)
     _say("solving for the best linear full-state feedback (Lagrange multipliers on a weighted "
          "LQR" + (", verified by a covariance SDP" if args.verify else "") + ") ...")
@@ -336,14 +561,16 @@ def cmd_tune(args) -> int:
 
 def cmd_sweep(args) -> int:
     from .tuning import commands
+    owner = "ridelab sweep"
+    classes = _items(owner, "--road-classes", args.road_classes, "comma-separated ISO 8608 "
+                     "road classes A..H, e.g. A,B,C")
+    speeds = _floats(owner, "--speeds", args.speeds, "comma-separated finite speeds > 0 "
+                     "[m/s], e.g. 10,20,30")
+    controllers = _items(owner, "--controllers", args.controllers, "comma-separated "
+                         "controllers among passive, lqg, l2_paper, l2_tuned")
+    _check_output_file(owner, "--out", args.out)
     params = _load_params(args)
-    split = lambda text: [t for t in text.split(",") if t]
-    try:
-        speeds = [float(v) for v in split(args.speeds)]
-    except ValueError:
-        raise ParameterError("ridelab sweep", "--speeds", "comma-separated speeds [m/s]",
-                             args.speeds) from None
-    out = commands.sweep(split(args.road_classes), speeds, split(args.controllers),
+    out = commands.sweep(classes, speeds, controllers,
                          tuned_dir=args.tuned, workers=args.workers, scheduler=args.scheduler,
                          params=params, csv_path=args.out)
     if args.out:
@@ -401,7 +628,7 @@ def build_parser() -> argparse.ArgumentParser:
                          "or diag(rho) y (literal)")
     d2.add_argument("--method", choices=["riccati", "lmi"], default="riccati",
                     help="gamma_min by the game-Riccati iteration (ms) or the LMI (54) (~1 s)")
-    d2.add_argument("--margin", type=float, default=0.01,
+    _number(d2, "--margin", _Range(0, 100, lo_open=True), default=0.01,
                     help="design at gamma = (1 + margin) gamma_min (default 0.01)")
     d2.add_argument("--paper-layout", action="store_true",
                     help="also print the gain in the paper's 24-state layout")
@@ -429,10 +656,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     t = sub.add_parser("tune", help="genetic algorithm over the L2 weights rho (eqs 57-58)")
     _add_params_options(t)
-    t.add_argument("--generations", type=int, help="generations (default 50)")
-    t.add_argument("--population", type=int, default=48, help="population size (default 48)")
-    t.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    t.add_argument("--workers", type=int, help="local processes (default: all cores; 1 = serial)")
+    _number(t, "--generations", _Range(0, _MAX_GENERATIONS, integer=True),
+            help="generations (default 50)")
+    _number(t, "--population", _Range(4, _MAX_POPULATION, integer=True), default=48,
+            help="population size, even (default 48)")
+    _number(t, "--seed", _SEED, default=0, help="random seed (default 0)")
+    _number(t, "--workers", _COUNT, help="local processes (default: all cores; 1 = serial)")
     t.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler tcp://HOST:PORT, or "
                    "'local' for an in-process local cluster (needs ridelab[dask])")
     t.add_argument("--bounds", default="wide", help="search bounds: paper (the printed ranges, "
@@ -453,7 +682,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--controllers", default="passive,lqg,l2_paper",
                    help="passive, lqg, l2_paper, l2_tuned (default passive,lqg,l2_paper)")
     w.add_argument("--tuned", metavar="DIR", help="a 'ridelab tune' run: adds l2_tuned")
-    w.add_argument("--workers", type=int, default=1, help="local processes (default 1)")
+    _number(w, "--workers", _COUNT, default=1, help="local processes (default 1)")
     w.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address or 'local'")
     w.add_argument("--out", metavar="FILE.csv", help="write the tidy table")
     w.add_argument("--json", action="store_true")
@@ -461,7 +690,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("structure", help="controllability, observability and hidden modes")
     _add_params_options(s)
-    s.add_argument("--tol", type=float, help="one fixed relative threshold for the modal tests "
+    _number(s, "--tol", _FRACTION, help="one fixed relative threshold for the modal tests "
                    "(default: automatic thresholds from each mode's conditioning)")
     s.add_argument("--json", action="store_true", help="JSON on stdout")
     s.set_defaults(func=cmd_structure)
@@ -469,16 +698,16 @@ def build_parser() -> argparse.ArgumentParser:
     m = sub.add_parser("simulate", help="time-domain runs over seeds")
     _add_params_options(m)
     m.add_argument("--controller", default="passive", help=CONTROLLER_HELP)
-    m.add_argument("--duration", type=float, default=100.0, help="[s] (default 100)")
-    m.add_argument("--dt", type=float, default=0.01, help="sample time [s] (default 0.01)")
-    m.add_argument("--seed", type=int, default=1, help="first seed (default 1)")
-    m.add_argument("--seeds", type=int, default=1, help="number of seeds (default 1)")
+    _number(m, "--duration", _SECONDS, default=100.0, help="[s] (default 100)")
+    _number(m, "--dt", _SECONDS, default=0.01, help="sample time [s] (default 0.01)")
+    _number(m, "--seed", _SEED, default=1, help="first seed (default 1)")
+    _number(m, "--seeds", _COUNT, default=1, help="number of seeds (default 1)")
     m.add_argument("--signals", help="comma-separated signal names (default: all)")
     m.add_argument("--noise", choices=["exact", "zoh"], default="exact",
                    help="noise discretisation (default exact)")
     m.add_argument("--initial", choices=["stationary", "zero"], default="stationary",
                    help="initial state: drawn from the stationary distribution (default) or 0")
-    m.add_argument("--burn-in", type=float, default=None, metavar="S",
+    _number(m, "--burn-in", _Range(0, unit="s"), default=None, metavar="S",
                    help="seconds simulated and discarded first (default: 20 s with the exact "
                         "delay, else 0)")
     m.add_argument("--stats-only", action="store_true",
@@ -486,6 +715,7 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--out", metavar="FILE.csv", help="write the time series to CSV")
     m.add_argument("--quiet", action="store_true", help="no progress messages")
     m.add_argument("--json", action="store_true")
+    _add_limit_options(m)
     m.set_defaults(func=cmd_simulate)
 
     e = sub.add_parser("estimate", help="Kalman and Sage-Husa adaptive Kalman estimation from "
@@ -495,20 +725,22 @@ def build_parser() -> argparse.ArgumentParser:
                    "state feedback)")
     e.add_argument("--filter", choices=["kf", "akf"], default="akf",
                    help="akf (default: compared with the kf) or kf alone")
-    e.add_argument("--forgetting", type=float, default=0.98, help="AKF forgetting factor b "
+    _number(e, "--forgetting", _FRACTION, default=0.98, help="AKF forgetting factor b "
                    "(default 0.98, the paper's choice)")
     e.add_argument("--scenario", default="nominal", help="noise scenario: nominal, "
                    "variance_step, variance_ramp, misspecified_low, misspecified_high, "
                    "dropout, stuck, spikes")
     e.add_argument("--sensors", default="paper_inferred", help="sensor-noise grade: "
                    "paper_inferred (default, inferred from Table 6) or realistic")
-    e.add_argument("--seeds", type=int, default=3, help="independent runs (default 3)")
-    e.add_argument("--duration", type=float, default=30.0, help="[s] per run (default 30)")
+    _number(e, "--seeds", _COUNT, default=3, help="independent runs (default 3)")
+    _number(e, "--duration", _Range(_ESTIMATION_MIN_DURATION_S, unit="s"), default=30.0,
+            help="[s] per run (default 30)")
     e.add_argument("--sweep-forgetting", metavar="START:STOP:STEP",
                    help="Table 5: J of eq (95) over a grid of b, e.g. 0.80:0.99:0.01")
     e.add_argument("--control-from-estimate", action="store_true",
                    help="simulate u = K x_hat (Figure 1) beside full-state feedback and passive")
     e.add_argument("--json", action="store_true")
+    _add_limit_options(e)
     e.set_defaults(func=cmd_estimate)
 
     r = sub.add_parser("reproduce", help="the paper's tables beside ridelab's (report folder)")
