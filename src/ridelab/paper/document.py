@@ -8,11 +8,12 @@ A :class:`Section` holds blocks: ``("text", markdown)``, ``("table", DataFrame, 
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import pandas as pd
+
+from ..outputs import atomic_write_text
 
 
 @dataclass
@@ -76,9 +77,7 @@ def section_markdown(section: Section) -> str:
 
 def atomic_write(path: Path, text: str) -> None:
     """Write ``text`` to ``path`` through a temporary file (never a half-written report)."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    atomic_write_text(path, text)
 
 
 __all__ = ["Section", "markdown_table", "section_markdown", "format_cell", "atomic_write"]

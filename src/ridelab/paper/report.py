@@ -10,21 +10,28 @@ Stages (:data:`STAGES`, in :mod:`ridelab.paper.stages`) run in order; each recor
 time and status. After every stage all files are rewritten, so an interrupted (Ctrl-C) or
 failed stage leaves the earlier stages' results written; a failed stage is reported with its
 error and the run goes on with the stages that do not need it.
+
+The folder is written through :class:`ridelab.outputs.OutputDir`: it is checked before any
+computation (one ``ParameterError`` naming ``--out``), locked for the run (a second
+``reproduce`` into it is refused, naming the first one's pid), every file is written
+atomically and stays inside it (a symbolic link leading out is never followed), and
+``.ridelab-manifest.json`` lists the files of the report; at the end of a run the files of
+the previous report that this one did not write again are removed, and nothing else.
 """
 
 from __future__ import annotations
 
-import json
 import os
 import time
 import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 from .._version import __version__
+from ..outputs import OutputDir
 from ..params import Parameters, paper_parameters
-from .document import Section, atomic_write, section_markdown
+from .document import Section, section_markdown
 from .html import render_html
 from .reference import paper_numbers
 from .verdict import CLOSE_RTOL, N_SIGMA, not_computed
@@ -34,6 +41,8 @@ PAPER_DT_S = 0.01
 #: Wall-time budgets stated in the report [s] (issue: --quick <= 30 s, full <= 3 min).
 BUDGET_S = {"quick": 30.0, "full": 180.0}
 TITLE = "ridelab reproduction of Yang et al. (2021)"
+#: The writer named in error messages and in the folder's manifest.
+REPORT_OWNER = "ridelab reproduce"
 
 
 @dataclass
@@ -48,6 +57,8 @@ class Report:
     failures: list = field(default_factory=list)
     not_built: list = field(default_factory=list)
     started: float = field(default_factory=time.perf_counter)
+    #: Where the files go; made from ``out_dir`` on the first write if None.
+    output: Any = None
 
     # -- content ---------------------------------------------------------------------------
     def add(self, e: dict) -> dict:
@@ -112,9 +123,15 @@ class Report:
                + "\n".join(f"- {i}" for i in items))
         return s
 
+    def _output(self) -> OutputDir:
+        if self.output is None:
+            self.output = OutputDir(self.out_dir, REPORT_OWNER)
+        return self.output
+
     def write(self) -> None:
-        """Write everything that exists so far (called after every stage)."""
-        self.out_dir.mkdir(parents=True, exist_ok=True)
+        """Write everything that exists so far (called after every stage), then the
+        manifest (this report's files and the previous report's not yet removed)."""
+        out = self._output()
         self._fill_missing()
         summary = {"ridelab_version": __version__, "mode": "quick" if self.quick else "full",
                    "budget_s": BUDGET_S["quick" if self.quick else "full"],
@@ -125,14 +142,20 @@ class Report:
                                     f"printed digit; close: within {CLOSE_RTOL:.0%}; "
                                     "differs: otherwise; not computed: ridelab is null"),
                    "entries": self.entries}
-        atomic_write(self.out_dir / "summary.json",
-                     json.dumps(summary, indent=2, default=_json_default, allow_nan=False))
+        out.write_json("summary.json", summary, indent=2, default=_json_default,
+                       allow_nan=False)
         sections = self.sections + [self._not_built_section()]
         md = [f"# {TITLE}", "", self.intro_markdown(), ""]
         md += [section_markdown(s) for s in sections]
-        atomic_write(self.out_dir / "report.md", "\n".join(md))
-        atomic_write(self.out_dir / "report.html",
-                     render_html(TITLE, self.intro_markdown(), sections, self.out_dir))
+        out.write_text("report.md", "\n".join(md))
+        out.write_text("report.html",
+                       render_html(TITLE, self.intro_markdown(), sections, out.root))
+        out.save_manifest()
+
+    def finish(self) -> list[str]:
+        """Remove the previous report's files that this run did not write again (those its
+        manifest names, nothing else); returns their names."""
+        return self._output().remove_stale()
 
 
 def _json_default(o):
@@ -164,18 +187,28 @@ def reproduce(out_dir: str | os.PathLike = "ridelab-report", quick: bool = False
     ``quick``: the paper's rho instead of the GA, fewer estimation seeds (budget 30 s; the
     full run's budget is 3 minutes). ``progress``: called with one-line messages (the CLI
     prints them on stderr). Returns the :class:`Report` (``.entries``, ``.stages``,
-    ``.out_dir``). A KeyboardInterrupt is re-raised after the files are written.
+    ``.out_dir``, ``.failures``). A KeyboardInterrupt is re-raised after the files are
+    written. A bad ``out_dir`` (or one another run is writing) raises
+    :class:`ridelab.errors.ParameterError` before any computation.
     """
+    output = OutputDir(out_dir, REPORT_OWNER)
+    with output.lock(note=progress):
+        return _run(output, quick, params, progress)
+
+
+def _run(output: OutputDir, quick, params, progress) -> Report:
     from .stages import STAGES, Context
 
+    say = progress or (lambda msg: None)
+    for note in output.notes:
+        say(f"ridelab: {note}")
     params = paper_parameters() if params is None else params
-    report = Report(Path(out_dir), quick=bool(quick))
+    report = Report(Path(output.path), quick=bool(quick), output=output)
     for sub in ("tables", "figures"):
-        (report.out_dir / sub).mkdir(parents=True, exist_ok=True)
-    ctx = Context(params=params, quick=bool(quick), out_dir=report.out_dir)
+        output.mkdir(sub)
+    ctx = Context(params=params, quick=bool(quick), out_dir=report.out_dir, output=output)
     ctx.facts["progress"] = progress
     mode = "quick" if quick else "full"
-    say = progress or (lambda msg: None)
     say(f"ridelab reproduce ({mode}, budget {BUDGET_S[mode]:g} s) -> {report.out_dir}")
     for i, (name, fn) in enumerate(STAGES, start=1):
         say(f"[{i}/{len(STAGES)}] stage '{name}' ...")
@@ -188,6 +221,7 @@ def reproduce(out_dir: str | os.PathLike = "ridelab-report", quick: bool = False
                                   "status": "interrupted"})
             report.failures.append({"stage": name, "error": "interrupted (KeyboardInterrupt)"})
             report.write()
+            _finish(report, say)
             raise
         except Exception as err:  # noqa: BLE001 - a failed stage is reported, the run goes on
             status = "failed"
@@ -202,9 +236,17 @@ def reproduce(out_dir: str | os.PathLike = "ridelab-report", quick: bool = False
         _clean_nan(report)
         report.write()
         say(f"[{i}/{len(STAGES)}] stage '{name}' {status} in {dt:.2f} s")
+    _finish(report, say)
     total = time.perf_counter() - report.started
     say(f"report written to {report.out_dir} in {total:.1f} s")
     return report
 
 
-__all__ = ["Report", "reproduce", "PAPER_DURATION_S", "PAPER_DT_S", "BUDGET_S"]
+def _finish(report: Report, say: Callable[[str], None]) -> None:
+    removed = report.finish()
+    if removed:
+        say(f"removed {len(removed)} file(s) of the previous report that this one does not "
+            f"have: {', '.join(removed)}")
+
+
+__all__ = ["Report", "reproduce", "PAPER_DURATION_S", "PAPER_DT_S", "BUDGET_S", "REPORT_OWNER"]

@@ -40,7 +40,7 @@ def stage_bound(ctx, report) -> None:
                      "bound": bound["bound_ratio"], "above the bound": driver
                      >= bound["bound_ratio"] * (1 - 1e-6)})
     df = pd.DataFrame(rows)
-    write_csv(df, ctx.out_dir, "bound_vs_designs.csv")
+    write_csv(df, ctx.output, "bound_vs_designs.csv")
     verified = bound["info"].get("sdp") if isinstance(bound.get("info"), dict) else None
     s.text(
         "`ridelab design optimal --minimize driver --subject-to " + SPEC + "`: the best worst "
@@ -63,7 +63,7 @@ def stage_bound(ctx, report) -> None:
                           phase1.get("best_worst_constraint_ratio_bound"),
                       "evidence": r.get("evidence") or ""})
     adf = pd.DataFrame(arows)
-    write_csv(adf, ctx.out_dir, "paper_active_attainability.csv")
+    write_csv(adf, ctx.output, "paper_active_attainability.csv")
     ctx.facts["bound"] = {"driver_bound": bound["bound_ratio"],
                           "paper_absolute": att["absolute"]["bound_ratio"],
                           "paper_ratio": att["ratio"]["bound_ratio"],

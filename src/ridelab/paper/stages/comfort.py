@@ -78,8 +78,8 @@ def stage_comfort(ctx, report) -> None:
                                                       and abs(rp - 1) <= MATCH_RTOL)})
     df = pd.DataFrame(rows)
     dc = pd.DataFrame(classes)
-    write_csv(df, ctx.out_dir, "iso2631_aggregations.csv")
-    write_csv(dc, ctx.out_dir, "iso2631_comfort.csv")
+    write_csv(df, ctx.output, "iso2631_aggregations.csv")
+    write_csv(dc, ctx.output, "iso2631_comfort.csv")
     n_match = int(df["matches both within 5 %"].sum())
     closest = df.loc[(df["/ 0.628"] - 1).abs().idxmin()]
     ctx.facts["comfort"] = {"n_match": n_match, "closest_passive": closest["aggregation"],

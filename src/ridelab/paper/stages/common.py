@@ -7,7 +7,8 @@ from pathlib import Path
 import pandas as pd
 
 from ...models.signals import unit_of
-from ..report import PAPER_DT_S, PAPER_DURATION_S  # noqa: F401 - re-exported
+from ...outputs import OutputDir
+from ..report import PAPER_DT_S, PAPER_DURATION_S, REPORT_OWNER  # noqa: F401 - re-exported
 
 #: Saved figure resolution [dots per inch]; small enough to keep report.html light.
 FIG_DPI = 80
@@ -19,22 +20,26 @@ def display(signal: str) -> tuple[float, str]:
     return (1e3, "mm") if u == "m" else (1.0, u)
 
 
-def write_csv(df: pd.DataFrame, out_dir: Path, name: str) -> Path:
-    p = Path(out_dir) / "tables" / name
-    p.parent.mkdir(parents=True, exist_ok=True)
-    df.to_csv(p, index=False)
-    return p
+def _output(out: OutputDir | Path) -> OutputDir:
+    return out if isinstance(out, OutputDir) else OutputDir(out, REPORT_OWNER)
 
 
-def save_figure(fig, out_dir: Path, name: str) -> str:
-    """Save ``fig`` as figures/<name>.png and close it; returns the relative path."""
+def write_csv(df: pd.DataFrame, out: OutputDir | Path, name: str) -> Path:
+    """Write ``df`` as tables/<name> of the report folder (atomically, inside it)."""
+    return _output(out).write_csv(f"tables/{name}", df, index=False)
+
+
+def save_figure(fig, out: OutputDir | Path, name: str) -> str:
+    """Save ``fig`` as figures/<name>.png (atomically, inside the report folder) and close
+    it; returns the relative path."""
     import matplotlib.pyplot as plt
     rel = f"figures/{name}.png"
-    p = Path(out_dir) / rel
-    p.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
-    fig.savefig(p, dpi=FIG_DPI, bbox_inches="tight")
-    plt.close(fig)
+    try:
+        _output(out).write_with(rel, lambda tmp: fig.savefig(tmp, format="png", dpi=FIG_DPI,
+                                                             bbox_inches="tight"))
+    finally:
+        plt.close(fig)
     return rel
 
 

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from ...models import driver_seat_half_car
+from ...outputs import OutputDir
 from ...params import Parameters
 
 #: Table 4 columns (and the tuned fourth column), with their labels in the report.
@@ -23,6 +24,8 @@ class Context:
     params: Parameters
     quick: bool
     out_dir: Path
+    #: Where the stages write (atomically, inside ``out_dir``); made from ``out_dir`` if None.
+    output: OutputDir | None = None
     plant: Any = None
     controllers: dict = field(default_factory=dict)
     closed: dict = field(default_factory=dict)
@@ -31,6 +34,9 @@ class Context:
     facts: dict = field(default_factory=dict)
 
     def __post_init__(self):
+        if self.output is None:
+            from ..report import REPORT_OWNER
+            self.output = OutputDir(self.out_dir, REPORT_OWNER)
         if self.plant is None:
             self.plant = driver_seat_half_car(self.params, rear_delay="pade")
 

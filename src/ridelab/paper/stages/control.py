@@ -47,7 +47,7 @@ def stage_controllers(ctx, report) -> None:
         {"reading of eq (55)": "literal, W = diag(rho)", "gamma_min": gl,
          "paper": PAPER_GAMMA_MIN, "ratio": gl / PAPER_GAMMA_MIN,
          "verdict": report.entry("l2.gamma_min.literal_reading")["verdict"]}])
-    write_csv(df, ctx.out_dir, "gamma_min.csv")
+    write_csv(df, ctx.output, "gamma_min.csv")
     report.section("gamma_min of the L2 design").text(
         "gamma_min is the infimum of gamma in LMI (54) for the paper's rho = "
         f"{list(PAPER_RHO)} (Section 3.2), computed by the game-Riccati gamma-iteration "
@@ -100,7 +100,7 @@ def stage_table4(ctx, report) -> None:
             row[f"{short} verdict"] = e["verdict"]
         rows.append(row)
     df = pd.DataFrame(rows)
-    write_csv(df, ctx.out_dir, "table4.csv")
+    write_csv(df, ctx.output, "table4.csv")
     means = []
     for key in TABLE4_INDICES:
         f, u = display(key)
@@ -112,7 +112,7 @@ def stage_table4(ctx, report) -> None:
             r[f"{col} verdict"] = e["verdict"]
         means.append(r)
     dm = pd.DataFrame(means)
-    write_csv(dm, ctx.out_dir, "table4_means.csv")
+    write_csv(dm, ctx.output, "table4_means.csv")
     s = report.section("Table 4: L2 driver-seat active, passive, LQG")
     s.text(
         "RMS of the 12 indices for the three suspensions of the paper's Table 4: **L2** = the "
@@ -155,7 +155,7 @@ def _improvements(ctx, report, stats) -> None:
                 note="ridelab's stationary means are exactly 0 for every loop (linear, zero-mean"
                      " noise): a percentage change of the mean is undefined"))
     df = pd.DataFrame(rows)
-    write_csv(df, ctx.out_dir, "improvements.csv")
+    write_csv(df, ctx.output, "improvements.csv")
     ctx.facts["improvements"] = df
     report.section("Improvements quoted in the paper's text (Section 3.4)").text(
         "\"Reduced by x %\" = (reference - L2) / reference x 100. `from paper's Table 4` "
@@ -184,7 +184,7 @@ def stage_tuned(ctx, report) -> None:
                      "tuned ridelab": ev.rms[force], "tuned / paper L2": math.nan,
                      "tuned / passive": math.nan})
     df = pd.DataFrame(rows)
-    write_csv(df, ctx.out_dir, "table4_tuned.csv")
+    write_csv(df, ctx.output, "table4_tuned.csv")
     ctx.facts["tuned"] = {"label": label, **info}
     s.text(f"Design: {label}.").table(df)
     if info.get("history") is not None:
@@ -266,7 +266,7 @@ def stage_energy(ctx, report) -> None:
                             source="Section 5, Figure 14 (measured)",
                             note="a measurement; ridelab has no test data"))
     df = pd.DataFrame(rows)
-    write_csv(df, ctx.out_dir, "energy.csv")
+    write_csv(df, ctx.output, "energy.csv")
     l2p, lqp = ctx.evaluations["l2_active"], ctx.evaluations["lqg"]
     ctx.facts["energy"] = {"l2_force": dict(l2p.rms), "k_a_derived": der.value_n_per_a,
                            "paper_sum_l2": ref["power"]["l2_front"] + ref["power"]["l2_rear"],

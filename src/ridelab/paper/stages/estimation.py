@@ -81,7 +81,7 @@ def stage_estimation(ctx, report) -> None:
         report.add(entry("table5.best_b", float(t5["best_b"]), float(best), "1",
                          rounding=0.005, source=t5["source"]))
     df5 = pd.DataFrame(rows5)
-    write_csv(df5, ctx.out_dir, "table5.csv")
+    write_csv(df5, ctx.output, "table5.csv")
     s.table(df5, "Table 5: forgetting-factor search")
     biases = {"labels": [], "values": {"observed": [], "kf": [], "akf": []}}
     for tab in ("table6", "table7"):
@@ -109,7 +109,7 @@ def stage_estimation(ctx, report) -> None:
                 biases["values"][col].append(
                     float(data[tab].get(key, {}).get(col, {}).get("mean", float("nan"))))
         df = pd.DataFrame(rows)
-        write_csv(df, ctx.out_dir, f"{tab}.csv")
+        write_csv(df, ctx.output, f"{tab}.csv")
         s.table(df, f"{tab.capitalize()}: bias of the estimate")
     tt = ref["table7_text"]
     for key, pct in tt["decrease_percent"].items():
@@ -166,7 +166,7 @@ def stage_control_from_estimate(ctx, report) -> None:
         r["passive (continuous)"] = out["continuous_passive_rms"][key] * f
         rows.append(r)
     df = pd.DataFrame(rows)
-    write_csv(df, ctx.out_dir, "control_from_estimate.csv")
+    write_csv(df, ctx.output, "control_from_estimate.csv")
     head = {m: out["modes"][m]["rms"]["head_acc_m_s2"]["mean"]
             for m in ("passive", "full_state", "kf", "akf")}
     head["continuous"] = out["continuous_full_state_rms"]["head_acc_m_s2"]

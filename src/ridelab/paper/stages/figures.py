@@ -86,7 +86,7 @@ def stage_figures(ctx, report) -> None:
         from .context import StageMissing
         raise StageMissing("needs the time simulations of the stage 'time simulations'")
     s = report.section("Figures")
-    out = ctx.out_dir
+    out = ctx.output
     k_a = ctx.params.motor.force_constant_n_per_a
     t = ctx.sims["l2_active"].time_s
     active = [c for c in ("l2_active", "lqg") if c in ctx.sims]

@@ -25,7 +25,7 @@ def stage_measured(ctx, report) -> None:
                             "current_rear_a"])
     df = pd.concat([window.assign(window_s="50-60"),
                     whole.assign(window_s=f"0-{t_end:g}")], ignore_index=True)
-    write_csv(df, ctx.out_dir, "measured_synthetic_comparison.csv")
+    write_csv(df, ctx.output, "measured_synthetic_comparison.csv")
     import matplotlib
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
@@ -36,7 +36,7 @@ def stage_measured(ctx, report) -> None:
                          (axes[3], "pitch_acc_rad_s2", PAPER_WINDOW_S)):
         plotting.plot_window_comparison(ax, log.time_s, log[sig], ideal["time_s"], ideal[sig],
                                         sig, win, labels=("synthetic test log", "ideal simulation"))
-    rel = save_figure(fig, ctx.out_dir, "fig13_15_synthetic_log")
+    rel = save_figure(fig, ctx.output, "fig13_15_synthetic_log")
     lag = next((c for c in log.comments if "lag" in c), "")
     ctx.facts["measured"] = {"max_rel_diff": float(np.nanmax(np.abs(df["relative_difference"])))}
     report.section("Measured data: import and comparison (synthetic example log)").text(

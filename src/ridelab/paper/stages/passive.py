@@ -58,7 +58,7 @@ def stage_passive(ctx, report) -> None:
                  "the paper's |mean| of one 100 s record is judged against the standard error "
                  "of such a record's time average"))
     df = pd.DataFrame(rows)
-    write_csv(df, ctx.out_dir, "table4_passive.csv")
+    write_csv(df, ctx.output, "table4_passive.csv")
     n_rep = int((df["verdict"] == "reproduced").sum())
     worst = df.loc[(df["ratio"] - 1).abs().idxmax()]
     ctx.facts["passive"] = {"ratio_min": float(df["ratio"].min()),
@@ -108,7 +108,7 @@ def _shape_test(ctx, report, closed, rms, indep_loop, P_indep, indep, paper,
                      "independent_inputs": q2, "z_independent": np.log(qp / q2) / se_i[(a, b)],
                      "sampling_rel_se": se_p[(a, b)]})
     df = pd.DataFrame(rows)
-    write_csv(df, ctx.out_dir, "table4_passive_shape.csv")
+    write_csv(df, ctx.output, "table4_passive_shape.csv")
     zp, zi = df["z_pade"].abs(), df["z_independent"].abs()
     lv = [indep[k] / paper[k].value_si for k in TABLE4_INDICES]
     ctx.facts["passive"].update({"shape_z_pade_max": float(zp.max()),

@@ -26,7 +26,7 @@ def stage_structure(ctx, report) -> None:
                      float(pf.ctrb_w), "1", source=ref["source"],
                      note="controllability from the road noise, paper's 24-state form"))
     df = pd.DataFrame(rows)
-    write_csv(df, ctx.out_dir, "structure.csv")
+    write_csv(df, ctx.output, "structure.csv")
     ctx.facts["structure"] = {"obsv": int(pf.obsv), "ctrb_w": int(pf.ctrb_w),
                               "ctrb_u": int(pf.ctrb_u), "n_states": int(pf.to_dict()["n_states"]),
                               "hidden_modes": pf.to_dict()["hidden_modes"]}
