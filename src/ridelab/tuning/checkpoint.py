@@ -12,8 +12,10 @@ A run directory holds
 Floats are written by Python's ``repr`` (shortest round-trip form), so a state read back is
 bit-identical to the state written and a resumed run continues exactly. Each write goes to a
 temporary file in the same directory, is flushed and fsync'ed, and replaces the target with
-``os.replace`` (atomic on POSIX and Windows): a killed process leaves either the previous or
-the new checkpoint, never a torn one.
+``os.replace`` (atomic on POSIX and Windows; :mod:`ridelab.outputs`): a killed process
+leaves either the previous or the new checkpoint, never a torn one. ``ridelab tune`` holds
+the folder's lock (``.ridelab-lock``, :class:`ridelab.outputs.RunLock`) for the whole run,
+so a second run into the same folder is refused instead of overwriting the first one.
 """
 
 from __future__ import annotations
@@ -22,11 +24,11 @@ import json
 import os
 import platform
 import sys
-import tempfile
 from pathlib import Path
 from typing import Any
 
 from ..errors import DataError
+from ..outputs import atomic_write_text
 
 CHECKPOINT_FILE = "checkpoint.json"
 RESULT_FILE = "result.json"
@@ -40,28 +42,7 @@ def write_json_atomic(path: str | os.PathLike, obj: Any) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     text = json.dumps(obj, indent=1, allow_nan=False, sort_keys=False)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    try:                                   # make the rename durable (POSIX)
-        dfd = os.open(path.parent, os.O_RDONLY)
-        try:
-            os.fsync(dfd)
-        finally:
-            os.close(dfd)
-    except OSError:
-        pass
-    return path
+    return atomic_write_text(path, text)
 
 
 def read_json(path: str | os.PathLike, what: str = "file") -> Any:

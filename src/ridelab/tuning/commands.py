@@ -23,6 +23,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..models import signals as S
 from ..params import paper_parameters
+from ..outputs import RunLock, check_output_dir
 from ..params.types import Parameters
 from .checkpoint import CHECKPOINT_FILE, load_checkpoint, load_result
 from .executors import make_executor
@@ -79,35 +80,48 @@ def tune(out_dir: str | None = None, *, generations: int | None = None,
     seed and population (``generations`` may extend it). ``workers``: None = all cores,
     1 = serial; ``scheduler``: a Dask address or "local". Ctrl-C keeps the last finished
     generation: resume with ``resume_dir``. Returns the summary (best rho, fitness, eq 58,
-    force budget, the 12 Table 4 indices, ratios to passive, counts, time)."""
+    force budget, the 12 Table 4 indices, ratios to passive, counts, time).
+
+    The run directory is checked before any computation and locked for the whole run
+    (:class:`ridelab.outputs.RunLock`): a second run into it, new or resumed, is refused with
+    a :class:`ParameterError` naming the first one's pid; the test for an existing run is
+    made under the lock."""
     if resume_dir is not None:
-        saved = load_checkpoint(resume_dir)
-        problem = TuningProblem.from_dict(saved["config"]["problem"])
-        ga = dict(saved["config"]["ga"])
-        ga["generations"] = int(generations if generations is not None
-                                else saved["generations_requested"])
-        config = GAConfig(**ga)
-        out, resume = Path(resume_dir), True
+        field, out = "--resume", check_output_dir(resume_dir, "ridelab tune", "--resume",
+                                                  create=False)
     else:
         if out_dir is None:
             raise ParameterError("ridelab tune", "--out", "a run directory", None)
-        out, resume = Path(out_dir), False
-        if (out / CHECKPOINT_FILE).exists():
-            raise ParameterError("ridelab tune", "--out", "a new directory (this one holds a "
-                                 "run: continue it with --resume DIR)", str(out))
-        problem = TuningProblem(params=params or paper_parameters(), bounds=bounds,
-                                force_budget_n=parse_force_budget(force_budget_n),
-                                bandwidth_limit_hz=bandwidth_limit_hz)
-        config = GAConfig(population=population, generations=(
-            DEFAULT_GENERATIONS if generations is None else generations), seed=seed)
-    t0 = time.perf_counter()
-    with make_executor(workers, scheduler) as ex:
-        try:
-            result = run_ga(problem, config, ex, out_dir=out, resume=resume, progress=progress)
-        except KeyboardInterrupt:
-            print(f"[ridelab tune] interrupted; finished generations are saved in {out}. "
-                  f"Continue with: ridelab tune --resume {out}", file=sys.stderr, flush=True)
-            raise
+        field, out = "--out", check_output_dir(out_dir, "ridelab tune", "--out")
+        force_budget = parse_force_budget(force_budget_n)
+    with RunLock(out, "ridelab tune", field):
+        if resume_dir is not None:
+            saved = load_checkpoint(out)
+            problem = TuningProblem.from_dict(saved["config"]["problem"])
+            ga = dict(saved["config"]["ga"])
+            ga["generations"] = int(generations if generations is not None
+                                    else saved["generations_requested"])
+            config, resume = GAConfig(**ga), True
+        else:
+            if (out / CHECKPOINT_FILE).exists():
+                raise ParameterError("ridelab tune", "--out", "a new directory (this one holds "
+                                     "a run: continue it with --resume DIR)", str(out))
+            problem = TuningProblem(params=params or paper_parameters(), bounds=bounds,
+                                    force_budget_n=force_budget,
+                                    bandwidth_limit_hz=bandwidth_limit_hz)
+            config = GAConfig(population=population, generations=(
+                DEFAULT_GENERATIONS if generations is None else generations), seed=seed)
+            resume = False
+        t0 = time.perf_counter()
+        with make_executor(workers, scheduler) as ex:
+            try:
+                result = run_ga(problem, config, ex, out_dir=out, resume=resume,
+                                progress=progress)
+            except KeyboardInterrupt:
+                print(f"[ridelab tune] interrupted; finished generations are saved in {out}. "
+                      f"Continue with: ridelab tune --resume {out}", file=sys.stderr,
+                      flush=True)
+                raise
     summary = _summary(result, out)
     summary["wall_time_s"] = time.perf_counter() - t0
     return summary
