@@ -27,6 +27,20 @@ stuck sensor drags the estimate towards the frozen value (the filter trusts it l
 other sample) and a spike of size A moves the estimate by L A in one step, then decays with
 the filter's dynamics; with the gate both are ignored once their innovation exceeds the gate.
 
+Absurd samples. Independently of ``gate_sigma``, every filter rejects (treats as missing and
+counts in ``rejections``) a channel whose normalised innovation |e_i| / sqrt(S_ii) exceeds
+``reject_sigma`` (default REJECT_SIGMA = 1e3), whose innovation exceeds INNOVATION_MAX =
+1e150 in absolute value, or whose sample is +-inf (only the step-by-step engines see an
+infinite sample: ``run`` refuses a record holding one). For a correct model e_i / sqrt(S_ii)
+is standard normal, and P(|N(0,1)| > 1e3) = erfc(1e3 / sqrt 2) ~ 1e-217150: no genuine
+sample is ever rejected, so results on normal data are unchanged (bit for bit), while a
+1e200 or 1e308 spike, which would otherwise overflow e^2 (the adaptive filter's R) or drive
+the estimate to inf, is dropped. The absolute cap keeps e_i^2 and every product formed from an
+accepted innovation finite even where S_ii itself has grown large (a sequence of growing
+accepted samples in the adaptive filter). A rejected sample gives exactly the update of a
+run where it is missing. A non-positive or non-finite S_ii, or a singular innovation
+covariance, is a numerical breakdown and raises :class:`ridelab.errors.SolverError`.
+
 Batching. The covariance recursion does not depend on the data, so while no seed has a
 missing or rejected channel the filter keeps ONE covariance for all seeds (``P`` without a
 seed axis) and, once it has converged (the scaled change of P[k|k] below ``freeze_rtol``),
@@ -47,6 +61,37 @@ from ..numerics.riccati import dare
 from .model import EstimationModel
 
 JOSEPH_FORMS = ("expanded", "product")
+
+#: default bound on the normalised innovation |e_i| / sqrt(S_ii) above which a sample is
+#: rejected (module docstring): a Gaussian innovation exceeds it with probability ~1e-217150
+REJECT_SIGMA = 1e3
+#: largest accepted |e_i| whatever S_ii (keeps e_i^2 ~ 1e300 and the products formed from it
+#: finite)
+INNOVATION_MAX = 1e150
+
+
+def innovation_threshold(Sd: np.ndarray, reject_sigma: float) -> np.ndarray:
+    """Largest accepted |e_i| for innovation variances Sd: min(reject_sigma sqrt(Sd),
+    INNOVATION_MAX). NaN where Sd < 0 or is NaN (every comparison with it is False; the
+    caller then raises SolverError by :func:`check_innovation_variance`)."""
+    return np.minimum(reject_sigma * np.sqrt(Sd), INNOVATION_MAX)
+
+
+def check_innovation_variance(Sd: np.ndarray, what: str = "Kalman filter") -> None:
+    """SolverError unless every innovation variance S_ii is positive and finite."""
+    if not np.all((Sd > 0) & (Sd < np.inf)):
+        raise SolverError(f"the innovation covariance of the {what} is not positive definite"
+                          " (a diagonal entry is not positive and finite)",
+                          status="innovation_variance")
+
+
+def _linalg(fn, *args, what="innovation covariance"):
+    """numpy.linalg call whose LinAlgError comes out as SolverError."""
+    try:
+        return fn(*args)
+    except np.linalg.LinAlgError as exc:
+        raise SolverError(f"the filter's {what} could not be factorised ({exc})",
+                          status="singular") from None
 
 
 def _as_float(owner, name, value, *, allow_none=False, lo=0.0, lo_open=True):
@@ -73,7 +118,7 @@ def steady_state_gain(model: EstimationModel, R: np.ndarray | None = None
     P = dare(Phi.T, H.T, Q, R, what="filter Riccati")
     P = 0.5 * (P + P.T)
     S = H @ P @ H.T + R
-    L = np.linalg.solve(S, H @ P).T
+    L = _linalg(np.linalg.solve, S, H @ P).T
     res = Phi @ (P - L @ H @ P) @ Phi.T + Q - P
     if not np.all(np.isfinite(P)) or np.abs(res).max() > 1e-8 * np.abs(P).max():
         raise SolverError("the filter Riccati solution failed its residual check",
@@ -111,7 +156,8 @@ class FilterEngine:
 
     def __init__(self, model: EstimationModel, n_seeds: int, R0: np.ndarray,
                  x0: np.ndarray | None, P0: np.ndarray | None, gate_sigma: float | None,
-                 joseph: str, freeze_rtol: float | None, shared_ok: bool):
+                 joseph: str, freeze_rtol: float | None, shared_ok: bool,
+                 reject_sigma: float = REJECT_SIGMA):
         self.model = model
         n, p = model.n_states, model.n_measurements
         self.n_seeds = n_seeds
@@ -129,6 +175,7 @@ class FilterEngine:
         self.P = P0.copy() if self.shared else np.broadcast_to(P0, (n_seeds, n, n)).copy()
         self.R = np.broadcast_to(np.asarray(R0, float), (n_seeds, p, p)).copy()
         self.gate = gate_sigma
+        self.reject_sigma = float(reject_sigma)
         self.joseph = joseph
         self.freeze_rtol = freeze_rtol
         self.frozen_gain: np.ndarray | None = None
@@ -169,6 +216,12 @@ class FilterEngine:
             self.shared = False
             self.frozen_gain = None
 
+    def _batched_HPH(self):
+        """P H^T (s, n, p) and H P H^T (s, p, p) of the per-seed prior covariances."""
+        s, n, _ = self.P.shape
+        PHt = (self.P.reshape(s * n, n) @ self.HT).reshape(s, n, -1)
+        return PHt, np.matmul(self.H, PHt)
+
     # -- one step ------------------------------------------------------------------------------
     def step(self, z: np.ndarray, u_prev: np.ndarray | None = None) -> np.ndarray:
         m = self.model
@@ -182,28 +235,40 @@ class FilterEngine:
         zp = self.x @ self.HT
         if u_prev is not None and self.DuT.shape[0]:
             zp = zp + u_prev @ self.DuT
-        mask = np.isfinite(z)
-        self.missing += ~mask
-        e = np.where(mask, z - zp, 0.0)
         r = self._mean()
+        e = e_raw = z - zp                       # NaN where missing, +-inf where infinite
         if r is not None:
-            e_raw = e
-            e = np.where(mask, e - r, 0.0)                                      # eq (92)
-        if not mask.all() and self.shared:
-            self._unshare()
+            e = e - r                                                           # eq (92)
         # H P H^T with the prior P
         if self.shared:
             if self.frozen_gain is not None:
                 HPH = self._HPH_frozen
                 PHt = None
+                thr = self._thr_frozen
             else:
                 PHt = self.P @ self.HT
                 HPH = self.H @ PHt
+                Sd = np.diagonal(HPH) + np.diagonal(self.R[0])
+                thr = innovation_threshold(Sd, self.reject_sigma)
             HPHb = HPH[None]
         else:
-            s, n, _ = self.P.shape
-            PHt = (self.P.reshape(s * n, n) @ self.HT).reshape(s, n, -1)
-            HPHb = np.matmul(self.H, PHt)
+            PHt, HPHb = self._batched_HPH()
+            Sd = np.diagonal(HPHb, axis1=1, axis2=2) + np.diagonal(self.R, axis1=1, axis2=2)
+            thr = innovation_threshold(Sd, self.reject_sigma)
+        # missing (NaN), infinite and absurd samples: False in the comparison
+        mask = np.abs(e) <= thr
+        if not mask.all():
+            if self.frozen_gain is not None:
+                Sd = np.diagonal(HPH) + np.diagonal(self.R[0])
+            check_innovation_variance(Sd)
+            nan = np.isnan(z)
+            self.missing += nan
+            self.rejections += ~(mask | nan)
+            e = np.where(mask, e, 0.0)
+            e_raw = np.where(mask, e_raw, 0.0)
+            if self.shared:
+                self._unshare()
+                PHt, HPHb = self._batched_HPH()
         if self.gate is not None:
             Sd = np.diagonal(HPHb, axis1=1, axis2=2) + np.diagonal(self.R, axis1=1, axis2=2)
             rej = mask & (e * e > self.gate ** 2 * Sd)
@@ -213,9 +278,7 @@ class FilterEngine:
                 e = np.where(mask, e, 0.0)
                 if self.shared:
                     self._unshare()
-                    s, n, _ = self.P.shape
-                    PHt = (self.P.reshape(s * n, n) @ self.HT).reshape(s, n, -1)
-                    HPHb = np.matmul(self.H, PHt)
+                    PHt, HPHb = self._batched_HPH()
         if self.adaptive:
             self._adapt(e, HPHb, mask, e_raw if r is not None else e)       # eqs (87)-(88)
         self.last_innovation = e
@@ -232,7 +295,7 @@ class FilterEngine:
             return
         R = self.R[0]
         Sm = HPH + R
-        L = np.linalg.solve(Sm, PHt.T).T                                        # eq (85)
+        L = _linalg(np.linalg.solve, Sm, PHt.T).T                               # eq (85)
         self.x = self.x + e @ L.T                                               # eq (84)
         Pprior = self.P
         Pnew = _joseph(Pprior, L, self.H, R, Sm, PHt, self.joseph)              # eq (86)
@@ -243,6 +306,8 @@ class FilterEngine:
                 if change.max() < self.freeze_rtol:
                     self.frozen_gain = L
                     self._HPH_frozen = HPH
+                    self._thr_frozen = innovation_threshold(
+                        np.diagonal(HPH) + np.diagonal(R), self.reject_sigma)
                     self._P_prior_frozen = Pprior
                     self.freeze_step = self.k
             self._P_post_last = Pnew
@@ -253,7 +318,7 @@ class FilterEngine:
         Sm = np.where(mm, HPH + self.R, 0.0) + (~mask)[:, :, None] * self._eye_p
         PHt = PHt * mask[:, None, :]
         # eq (85), (s, p, n); inv + matmul is ~2.5x faster than a batched solve for 6x6 S
-        LT = np.matmul(np.linalg.inv(Sm), PHt.transpose(0, 2, 1))
+        LT = np.matmul(_linalg(np.linalg.inv, Sm), PHt.transpose(0, 2, 1))
         self.x = self.x + np.einsum("spn,sp->sn", LT, e)                        # eq (84)
         L = LT.transpose(0, 2, 1)
         if self.joseph == "product":
@@ -307,8 +372,12 @@ class KalmanFilter:
 
     ``R``: the filter's assumed R (default: the model's); ``P0``/``x0``: the prior at k = 0
     (default: the model's stationary P0 and 0); ``gate_sigma``: innovation gate (None: off);
-    ``joseph``: "expanded" | "product"; ``freeze_rtol``: freeze the shared gain once the scaled
-    change of P[k|k] is below it (None: never).
+    ``reject_sigma``: bound on |e_i| / sqrt(S_ii) above which a sample is always rejected
+    and counted in ``rejections`` (default REJECT_SIGMA = 1e3, never reached by a genuine
+    Gaussian innovation; with the absolute cap INNOVATION_MAX and the rejection of +-inf it
+    keeps the filter finite on absurd input, module docstring); ``joseph``: "expanded" |
+    "product"; ``freeze_rtol``: freeze the shared gain once the scaled change of P[k|k] is
+    below it (None: never). A singular innovation covariance raises SolverError.
     """
 
     R: Any = None
@@ -318,10 +387,12 @@ class KalmanFilter:
     joseph: str = "expanded"
     freeze_rtol: float | None = 1e-12
     name: str = "kf"
+    reject_sigma: float = REJECT_SIGMA
 
     def __post_init__(self):
         _as_float(type(self).__name__, "gate_sigma", self.gate_sigma, allow_none=True)
         _as_float(type(self).__name__, "freeze_rtol", self.freeze_rtol, allow_none=True)
+        _as_float(type(self).__name__, "reject_sigma", self.reject_sigma)
         if self.joseph not in JOSEPH_FORMS:
             raise ParameterError(type(self).__name__, "joseph", f"one of {JOSEPH_FORMS}",
                                  self.joseph)
@@ -337,11 +408,16 @@ class KalmanFilter:
 
     def start(self, model: EstimationModel, n_seeds: int) -> FilterEngine:
         return FilterEngine(model, n_seeds, self._R0(model), self.x0, self.P0, self.gate_sigma,
-                            self.joseph, self.freeze_rtol, shared_ok=True)
+                            self.joseph, self.freeze_rtol, shared_ok=True,
+                            reject_sigma=self.reject_sigma)
 
     def run(self, model: EstimationModel, Z, U=None, keep_R: bool = False) -> FilterResult:
         """Filter measurements Z (n_seeds, n_steps, p) (NaN = missing) with held forces
-        U (n_seeds, n_steps, m) (U[:, k] is u[k-1]; None in the closed-loop form)."""
+        U (n_seeds, n_steps, m) (U[:, k] is u[k-1]; None in the closed-loop form).
+
+        A record holding +-inf is refused (ParameterError naming Z); the engines of
+        :meth:`start` fed sample by sample (and :func:`run_engine`) reject such samples and
+        count them in ``rejections``."""
         Z, U = _check_z(model, Z, U)
         return run_engine(self.start(model, Z.shape[0]), Z, U, keep_R, self.name)
 
@@ -371,4 +447,5 @@ def run_engine(eng: FilterEngine, Z: np.ndarray, U: np.ndarray | None = None,
     return FilterResult(X, E, eng.rejections, eng.missing, eng.guard_count, Rt, info)
 
 
-__all__ = ["KalmanFilter", "run_engine", "FilterEngine", "FilterResult", "steady_state_gain", "JOSEPH_FORMS"]
+__all__ = ["KalmanFilter", "run_engine", "FilterEngine", "FilterResult", "steady_state_gain",
+           "JOSEPH_FORMS", "REJECT_SIGMA", "INNOVATION_MAX", "innovation_threshold"]
