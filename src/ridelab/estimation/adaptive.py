@@ -31,7 +31,15 @@ eigenvalue (diagonal: each entry) is floored at ``floor_ratio``. Each time it ac
 counted (per channel for the diagonal structure; on every channel for the full one).
 
 Missing, rejected channels: their rows/columns of R and their r entries are not updated at
-that step; d_k still advances with k.
+that step; d_k still advances with k. Every engine rejects, besides the optional
+``gate_sigma`` gate, a sample that is +-inf or whose innovation eps_i exceeds
+``reject_sigma`` sqrt(S_ii) (default 1e3, S = H P[k|k-1] H^T + R[k-1]) or 1e150 in absolute
+value (:mod:`ridelab.estimation.kalman`, REJECT_SIGMA and INNOVATION_MAX): never a genuine
+sample, but a 1e200 spike would otherwise make eps eps^T, hence R, overflow to inf and the
+filter NaN. A rejected sample gives exactly the update of a missing one. Linear-algebra
+failures (a singular or indefinite S, the full structure's eigen-decomposition) raise
+:class:`ridelab.errors.SolverError` with a ``status``; the full structure cannot hold an R
+whose entries span more than ~1e16 (double precision) and stops with one there.
 
 Engines (``SageHusaFilter.path``), all evaluating this recursion and tested against each
 other: "reference" (:class:`SageHusaEngine`, the literal Joseph form), "numpy"
@@ -50,8 +58,9 @@ import numpy as np
 from numpy.lib.stride_tricks import as_strided
 from scipy.linalg.blas import dgemm as _dgemm
 
-from ..errors import ParameterError
-from .kalman import FilterEngine, KalmanFilter, _as_float
+from ..errors import ParameterError, SolverError
+from .kalman import (FilterEngine, KalmanFilter, _as_float, _linalg, check_innovation_variance,
+                     innovation_threshold)
 from .model import EstimationModel
 
 STRUCTURES = ("diagonal", "full")
@@ -102,7 +111,7 @@ class SageHusaEngine(FilterEngine):
             cand = 0.5 * (cand + cand.transpose(0, 2, 1))
             Dinv = 1.0 / self.scale
             Rs = cand * Dinv[None, :, None] * Dinv[None, None, :]
-            lam, V = np.linalg.eigh(Rs)
+            lam, V = _linalg(np.linalg.eigh, Rs, what="adapted R")
             bad = lam.min(axis=1) < self.floor
             if bad.any():
                 lam_c = np.maximum(lam[bad], self.floor)
@@ -178,7 +187,7 @@ class FastSageHusaEngine(SageHusaEngine):
         M = self._M = np.empty((p, p, S))                  # S_s, then -S_s^-1
         self._tmp = np.empty((p, p, S))
         self._row = np.empty((p, S))
-        self._piv = np.empty(S)
+        self._piv = np.empty((p, S))                     # 1 / pivot of each sweep step
         self._Si2 = np.empty((S, p, p))
         self._t1 = np.empty((S, p))
         it = B.itemsize
@@ -211,7 +220,7 @@ class FastSageHusaEngine(SageHusaEngine):
         self._right = R3[p:].transpose(1, 0, 2)            # [L^T/2, 0; U^T, -2 e], (S, 2p, n+1)
         self._Ct = C.transpose(1, 0, 2)
         self._MS = M.transpose(2, 0, 1)
-        self._sw = [(M[k, k], M[k], M[k][:, None, :], M[:, k]) for k in range(p)]
+        self._sw = [(M[k, k], M[k], M[k][:, None, :], M[:, k], self._piv[k]) for k in range(p)]
 
     # -- P and x live in B -------------------------------------------------------------------
     def _get(self, name):
@@ -277,18 +286,21 @@ class FastSageHusaEngine(SageHusaEngine):
         zp = self._zp
         if u_prev is not None and self.DuT.shape[0]:
             zp = zp + u_prev @ self.DuT
-        mask = np.isfinite(z)
-        full = bool(mask.all())
-        if full:
-            e = z - zp
-        else:
-            self.missing += ~mask
-            e = np.where(mask, z - zp, 0.0)
-        e_raw = e
+        e = e_raw = z - zp                      # NaN where missing, +-inf where infinite
         if self.estimate_mean:
-            e = np.where(mask, e - self.r, 0.0)                 # eq (92)
+            e = e - self.r                                      # eq (92)
+        Sd = self._hdiag + self._Rdiag()                        # diagonal of S
+        # missing (NaN), infinite and absurd samples (kalman.REJECT_SIGMA): False here
+        mask = np.abs(e) <= innovation_threshold(Sd, self.reject_sigma)
+        full = bool(mask.all())
+        if not full:
+            check_innovation_variance(Sd, "adaptive filter")
+            nan = np.isnan(z)
+            self.missing += nan
+            self.rejections += ~(mask | nan)
+            e = np.where(mask, e, 0.0)
+            e_raw = np.where(mask, e_raw, 0.0)
         if self.gate is not None:
-            Sd = self._hdiag + np.diagonal(self.R, axis1=1, axis2=2)
             rej = mask & (e * e > self.gate ** 2 * Sd)
             if rej.any():
                 self.rejections += rej
@@ -324,11 +336,14 @@ class FastSageHusaEngine(SageHusaEngine):
         return np.ascontiguousarray(B[:, :, n].T)
 
     def _sweep(self):
-        """M (p, p, S) <- -M^-1 by the symmetric sweep over all pivots, vectorised over S."""
-        tmp, r, d = self._tmp, self._row, self._piv
+        """M (p, p, S) <- -M^-1 by the symmetric sweep over all pivots, vectorised over S.
+
+        SolverError unless every pivot is positive and finite (for a symmetric M: unless M is
+        positive definite)."""
+        tmp, r = self._tmp, self._row
         M = self._M
         multiply, copyto = np.multiply, np.copyto
-        for Mkk, Mk, Mk3, Mck in self._sw:
+        for Mkk, Mk, Mk3, Mck, d in self._sw:
             np.divide(1.0, Mkk, out=d)
             multiply(Mk, d, out=r)
             multiply(Mk3, r, out=tmp)
@@ -336,6 +351,10 @@ class FastSageHusaEngine(SageHusaEngine):
             copyto(Mk, r)
             copyto(Mck, r)
             np.negative(d, out=Mkk)
+        piv = self._piv
+        if not (piv.min() > 0.0 and piv.max() < np.inf):
+            raise SolverError("the innovation covariance of the adaptive filter is not positive"
+                              " definite", status="not_positive_definite")
 
     def _adapt_diagonal(self, e, e_raw):
         """Eqs (87)-(88) and the guard, diagonal structure, no missing channel (the same
@@ -435,7 +454,8 @@ class SageHusaFilter(KalmanFilter):
                                      "numbers b with 0 < b < 1", b)
         args = (model, n_seeds, self._R0(model), self.x0, self.P0, self.gate_sigma,
                 self.joseph, None, False)
-        kw = dict(forgetting=b, estimate_mean=self.estimate_mean, structure=self.structure,
+        kw = dict(reject_sigma=float(self.reject_sigma), forgetting=b,
+                  estimate_mean=self.estimate_mean, structure=self.structure,
                   floor_ratio=float(self.floor_ratio))
         if self.path == "reference" or self.joseph != "expanded":
             if self.path == "compiled":

@@ -20,7 +20,11 @@ Update (eqs 91, 93, 94, diagonal structure). With U = Pt Ht^T, S_s = Ht Pt Ht^T 
 exact gain, P - L U^T - U L^T + L S L^T, equals P - W W^T (computed on the upper triangle
 and mirrored, so P stays exactly symmetric). Missing and rejected channels: their column of U
 is set to 0 and their row/column of S to the identity (zero gain column), as in the numpy
-engines. The tests compare this engine with the reference engine to 1e-9.
+engines; infinite and absurd samples are rejected by the bound of
+:mod:`ridelab.estimation.kalman` (REJECT_SIGMA, INNOVATION_MAX), written as
+|eps| <= INNOVATION_MAX and eps^2 <= REJECT_SIGMA^2 S_bb (no square root; equal to the numpy
+engines' test except within rounding of the bound itself). The tests compare this engine
+with the reference engine to 1e-9.
 """
 
 from __future__ import annotations
@@ -35,6 +39,7 @@ import scipy.linalg as sla
 
 from ..errors import SolverError
 from .adaptive import SageHusaEngine
+from .kalman import INNOVATION_MAX
 
 #: largest accepted condition number of the modal basis T (rounding in the modal filter is
 #: amplified by at most cond(T); the paper's closed loop has cond(T) ~ 6e2)
@@ -97,7 +102,7 @@ def modal_form(Phi: np.ndarray) -> ModalForm | None:
 
 
 def _akf_block(Z, Uin, D, first, P, Pn, x, xn, Rd, r, Qm, a, c, q, Hm, Gm, Du, T,
-               floor2, gate2, estimate_mean, keep_R, X_out, E_out, R_out,
+               floor2, gate2, reject2, innov_max, estimate_mean, keep_R, X_out, E_out, R_out,
                missing, rejections, guard_count, guard_events,
                U, HPH, C, e, zp, cinv, w, msk):  # pragma: no cover - compiled by numba
     """Steps k = 0 .. Z.shape[1]-1 of the AKF for all seeds (see the module docstring).
@@ -107,8 +112,11 @@ def _akf_block(Z, Uin, D, first, P, Pn, x, xn, Rd, r, Qm, a, c, q, Hm, Gm, Du, T
     P (n, n, S) modal covariance (Pn the second buffer), x (n, S) modal estimate, Rd (S, p)
     diagonal of R, r (S, p) noise mean, counts. Out: X_out (S, K, n) estimates in the
     original coordinates, E_out (S, K, p) innovations, R_out (S, K, p) (if keep_R).
+    A channel is rejected (counted, treated as missing) if its sample is +-inf, |eps| >
+    innov_max or eps^2 > reject2 S_bb (kalman.REJECT_SIGMA), or by the gate eps^2 > gate2 S_bb.
     Returns 1 if the current covariance ended in Pn (an odd number of predictions), -1 if an
-    innovation covariance was not positive definite (nothing valid after that step).
+    innovation covariance was not positive definite, -2 if a diagonal entry S_bb was not
+    positive and finite (nothing valid after that step).
     """
     n = P.shape[0]
     S = P.shape[2]
@@ -194,14 +202,22 @@ def _akf_block(Z, Uin, D, first, P, Pn, x, xn, Rd, r, Qm, a, c, q, Hm, Gm, Du, T
                 for j in range(m):
                     acc += Du[b, j] * Uin[s, k, j]
                 zb = Z[s, k, b]
-                ok = np.isfinite(zb)
+                sd = HPH[b, b, s] + Rd[s, b]                                   # S_bb
+                if not (sd > 0.0 and sd < np.inf):
+                    return -2
+                ok = not np.isnan(zb)
                 if ok:
                     er = zb - acc
                 else:
                     missing[s, b] += 1
                     er = 0.0
                 eb = er - r[s, b] if (estimate_mean and ok) else er              # eq (92)
-                if ok and gate2 > 0.0 and eb * eb > gate2 * (HPH[b, b, s] + Rd[s, b]):
+                # infinite and absurd samples (kalman.REJECT_SIGMA, INNOVATION_MAX)
+                if ok and not (abs(eb) <= innov_max and eb * eb <= reject2 * sd):
+                    rejections[s, b] += 1
+                    ok = False
+                    eb = 0.0
+                if ok and gate2 > 0.0 and eb * eb > gate2 * sd:
                     rejections[s, b] += 1
                     ok = False
                     eb = 0.0
@@ -439,14 +455,21 @@ class CompiledSageHusaEngine(SageHusaEngine):
         if K == 0:
             return X, E, Rt
         gate2 = 0.0 if self.gate is None else float(self.gate) ** 2
+        rs = float(self.reject_sigma)
+        reject2 = rs * rs if rs < 1e150 else np.inf      # a bound beyond 1e150 sigma: none
         args = (Z, Uin, self._weights(K), self.first, self._Pm, self._Pm2,
                 self._xm, self._xn, self._Rd, self.r, self._Qm, self._modal.a,
                 self._modal.c, self._modal.q, self._Hm, G, Dm,
-                self._T, self._floor2, gate2, self.estimate_mean, keep_R,
+                self._T, self._floor2, gate2, reject2, INNOVATION_MAX, self.estimate_mean,
+                keep_R,
                 X, E, Rt, self.missing, self.rejections, self.guard_count,
                 self.guard_events, self._U, self._HPH, self._C, self._e,
                 self._zp, self._cinv, self._w, self._msk)
         res = _kernel(args)(*args)
+        if res == -2:
+            raise SolverError("the innovation covariance of the adaptive filter is not positive"
+                              " definite (a diagonal entry is not positive and finite)",
+                              status="innovation_variance")
         if res < 0:
             raise SolverError("the innovation covariance of the adaptive filter lost positive"
                               " definiteness", status="not_positive_definite")
