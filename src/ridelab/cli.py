@@ -16,6 +16,7 @@ from typing import Sequence
 from ._version import __version__
 from .errors import ParameterError, RidelabError
 
+EXIT_FAILED = 1          # a computation failed (a stage of reproduce, an infeasible design)
 EXIT_USER_ERROR = 2
 EXIT_INTERRUPTED = 130
 
@@ -111,7 +112,9 @@ _SEED = _Range(0, _MAX_SEED, integer=True)
 
 def _number(p: argparse.ArgumentParser, flag: str, rng: _Range, **kw) -> None:
     """``add_argument`` for a numeric flag; its range is checked after parsing (a value
-    outside it exits 2 naming the flag, the range and the value)."""
+    outside it exits 2 naming the flag, the range and the value); --help states it."""
+    if "help" in kw:
+        kw["help"] = f"{kw['help']}; {rng.expected()}"
     action = p.add_argument(flag, type=int if rng.integer else float, **kw)
     p.set_defaults(_ranges=(*(p.get_default("_ranges") or ()), (p.prog, flag, action.dest,
                                                                  rng)))
@@ -591,8 +594,16 @@ def cmd_reproduce(args) -> int:
     counts: dict[str, int] = {}
     for e in report.entries:
         counts[e["verdict"]] = counts.get(e["verdict"], 0) + 1
-    out = {"out": str(report.out_dir), "verdicts": counts, "stages": report.stages}
+    failed = [f["stage"] for f in report.failures]
+    out = {"out": str(report.out_dir), "verdicts": counts, "stages": report.stages,
+           "failed_stages": failed}
     _emit(out, args.json, f"report written to {report.out_dir}/report.md; verdicts: {counts}")
+    if failed:
+        _say(f"ridelab: failed: {len(failed)} of {len(report.stages)} stages failed (their "
+             f"numbers are 'not computed' in {report.out_dir}/summary.json):")
+        for f in report.failures:
+            _say(f"  {f['stage']}: {f['error']}")
+        return EXIT_FAILED
     return 0
 
 
@@ -758,6 +769,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from .errors import NumericallyMarginalError, SolverError
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -765,6 +777,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             parser.print_help(sys.stderr)
             return EXIT_USER_ERROR
         return args.func(args)
+    except (SolverError, NumericallyMarginalError) as exc:   # the computation failed
+        _say(f"ridelab: failed: {exc}")
+        return EXIT_FAILED
     except RidelabError as exc:
         _say(f"ridelab: error: {exc}")
         return EXIT_USER_ERROR
