@@ -294,3 +294,20 @@ def test_a_folder_that_cannot_be_written_is_refused(tmp_path, monkeypatch):
     with pytest.raises(ParameterError, match="writable folder.*Read-only") as info:
         outputs.check_output_dir(tmp_path, "ridelab reproduce")
     assert info.value.field == "--out"
+
+
+def test_a_manifest_naming_files_outside_the_folder_removes_nothing(tmp_path):
+    victim = tmp_path / "victim.txt"
+    victim.write_text("keep me")
+    out_dir = tmp_path / "rep"
+    out_dir.mkdir()
+    (out_dir / "kept.csv").write_text("kept")
+    (out_dir / MANIFEST_FILE).write_text(json.dumps({
+        "format": "ridelab.outputs/1", "writer": "ridelab reproduce",
+        "files": ["../victim.txt", "kept.csv"]}))
+    out = OutputDir(out_dir, "ridelab reproduce")
+    assert out.load_manifest() == [] and "ignored" in out.notes[0]
+    out.write_text("report.md", "# new")
+    assert out.remove_stale() == []
+    assert victim.read_text() == "keep me" and (out_dir / "kept.csv").read_text() == "kept"
+    assert json.loads((out_dir / MANIFEST_FILE).read_text())["files"] == ["report.md"]

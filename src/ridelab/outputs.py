@@ -144,7 +144,7 @@ def check_output_dir(path: str | os.PathLike | None, owner: str, field: str = "-
         if not create:
             raise bad("an existing folder")
         try:
-            p.mkdir()
+            p.mkdir(exist_ok=True)
         except OSError as err:
             raise bad(f"a folder that can be created ({err.strerror})") from None
     try:
@@ -164,7 +164,8 @@ class OutputDir:
     """A checked output folder whose writes are atomic, stay inside it and are recorded.
 
     ``rel`` paths are relative POSIX paths (``"tables/table4.csv"``). :attr:`written` lists
-    what this run wrote; :attr:`previous` what the manifest of the previous run listed.
+    what this run wrote; :attr:`previous` what the manifest of the previous run listed, read
+    by :meth:`load_manifest` (the writer calls it once it holds the folder's lock).
     """
 
     def __init__(self, path: str | os.PathLike, owner: str, field: str = "--out"):
@@ -173,7 +174,7 @@ class OutputDir:
         self.root = self.path.resolve()
         self.written: list[str] = []
         self.notes: list[str] = []
-        self.previous: list[str] = self._read_manifest()
+        self.previous: list[str] = []
 
     def _refuse(self, expected: str) -> ParameterError:
         return ParameterError(self.owner, self.field, expected, str(self.path))
@@ -233,6 +234,12 @@ class OutputDir:
         return self.write_with(rel, lambda tmp: df.to_csv(tmp, **to_csv_kwargs))
 
     # -- manifest ---------------------------------------------------------------------------
+    def load_manifest(self) -> list[str]:
+        """Read the previous run's manifest into :attr:`previous` (an unreadable or foreign
+        one is ignored with a line in :attr:`notes`: then no earlier file is removed)."""
+        self.previous = self._read_manifest()
+        return self.previous
+
     def _read_manifest(self) -> list[str]:
         p = self.root / MANIFEST_FILE
         if not p.exists():

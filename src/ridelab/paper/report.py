@@ -200,6 +200,7 @@ def _run(output: OutputDir, quick, params, progress) -> Report:
     from .stages import STAGES, Context
 
     say = progress or (lambda msg: None)
+    output.load_manifest()
     for note in output.notes:
         say(f"ridelab: {note}")
     params = paper_parameters() if params is None else params
