@@ -97,6 +97,7 @@ class _Range:
 
 
 _MAX_SEED = 2 ** 63 - 1
+_MAX_SPEED_M_S = 1000.0
 #: Bounds of the genetic algorithm's sizes: its arrays grow with the population and each
 #: individual is one L2 design per generation, so beyond these a run would not end.
 _MAX_POPULATION = 100_000
@@ -185,7 +186,9 @@ def _add_params_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--params", metavar="FILE", help="parameter TOML file (default: the "
                    "packaged preset yang2021, the seed paper's Tables 1-3)")
     p.add_argument("--road-class", metavar="C", help="ISO 8608 road class A..H (default B)")
-    p.add_argument("--speed", metavar="M_S", type=float, help="vehicle speed [m/s] (default 20)")
+    # > 0 is the library's check (Road); the upper bound keeps the rear delay representable
+    _number(p, "--speed", _Range(hi=_MAX_SPEED_M_S, unit="m/s"), metavar="M_S",
+            help="vehicle speed [m/s] (default 20)")
     p.add_argument("--rear-delay", choices=["pade", "exact"],
                    help="rear-wheel delay: second-order Padé (the paper) or exact")
 
