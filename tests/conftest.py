@@ -90,3 +90,13 @@ def params():
 def plant(params):
     """The 22-state minimal 9-DOF plant with the Padé rear delay (the paper's)."""
     return driver_seat_half_car(params, rear_delay="pade")
+
+
+@pytest.fixture(scope="session")
+def l2_filter_model(params):
+    """Estimation model of the paper's L2 loop (dt 0.01 s, the paper's inferred sensor
+    noise), shared by the filter-engine tests."""
+    from ridelab.controllers.l2 import L2GainDesign
+    from ridelab.estimation import closed_loop_model
+    plant = driver_seat_half_car(params)
+    return closed_loop_model(plant, L2GainDesign().design(plant), 0.01, "paper_inferred")

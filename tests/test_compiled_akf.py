@@ -5,9 +5,8 @@ Its equality with the reference engine is in test_adaptive.py (ENGINE_CASES)."""
 import numpy as np
 import pytest
 
-from ridelab.controllers.l2 import L2GainDesign
 from ridelab.errors import ParameterError, SolverError
-from ridelab.estimation import SageHusaFilter, closed_loop_model, input_model, simulate_truth
+from ridelab.estimation import SageHusaFilter, input_model, simulate_truth
 from ridelab.estimation import compiled
 from ridelab.estimation.adaptive import FastSageHusaEngine
 from ridelab.estimation.compiled import CompiledSageHusaEngine, modal_form
@@ -15,9 +14,8 @@ from ridelab.models import driver_seat_half_car
 
 
 @pytest.fixture(scope="module")
-def model(params):
-    plant = driver_seat_half_car(params)
-    return closed_loop_model(plant, L2GainDesign().design(plant), 0.01, "paper_inferred")
+def model(l2_filter_model):
+    return l2_filter_model
 
 
 @pytest.fixture(scope="module")

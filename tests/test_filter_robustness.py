@@ -8,14 +8,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from ridelab.controllers.l2 import L2GainDesign
 from ridelab.errors import ParameterError, SolverError
-from ridelab.estimation import (KalmanFilter, SageHusaFilter, closed_loop_model, simulate_truth,
+from ridelab.estimation import (KalmanFilter, SageHusaFilter, simulate_truth,
                                 steady_state_gain)
 from ridelab.estimation.adaptive import FastSageHusaEngine, SageHusaEngine
 from ridelab.estimation.compiled import CompiledSageHusaEngine, numba_available
 from ridelab.estimation.kalman import INNOVATION_MAX, REJECT_SIGMA, run_engine
-from ridelab.models import driver_seat_half_car
 
 N_SEEDS, N_STEPS = 3, 400
 SEED, CHANNEL, STEPS = 0, 2, slice(150, 155)       # where the bad samples go
@@ -43,9 +41,8 @@ def test_numba_is_importable_here():
 
 
 @pytest.fixture(scope="module")
-def model(params):
-    plant = driver_seat_half_car(params)
-    return closed_loop_model(plant, L2GainDesign().design(plant), 0.01, "paper_inferred")
+def model(l2_filter_model):
+    return l2_filter_model
 
 
 @pytest.fixture(scope="module")

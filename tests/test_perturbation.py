@@ -17,7 +17,6 @@ from ridelab.errors import ModelStructureError
 from ridelab.models import driver_seat_half_car, half_car
 from ridelab.numerics.riccati import care
 from ridelab.numerics.stability import stability_class
-from ridelab.params import paper_parameters
 
 pytestmark = pytest.mark.numerics
 
@@ -31,16 +30,6 @@ def _entrywise(M, rng):
 def _rotation(n, rng):
     Q, R = np.linalg.qr(rng.standard_normal((n, n)))
     return Q * np.sign(np.diag(R))
-
-
-@pytest.fixture(scope="module")
-def params():
-    return paper_parameters()
-
-
-@pytest.fixture(scope="module")
-def plant(params):
-    return driver_seat_half_car(params, rear_delay="pade")
 
 
 @pytest.fixture(scope="module")
