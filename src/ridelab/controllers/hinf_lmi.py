@@ -72,7 +72,8 @@ def gramian_balancing(As, B1s, B2s, C1s) -> np.ndarray | None:
     """
     import scipy.linalg as sla
 
-    if not np.linalg.eigvals(As).real.max() < 0:
+    from ..numerics.stability import stability_class
+    if stability_class(As)[0] != "stable":
         return None
     B = np.hstack([B1s, B2s])
     try:

@@ -226,14 +226,10 @@ def lq_axis_eigenvalues(Hlq: np.ndarray, eigenvalues: np.ndarray | None = None) 
     gamma-iteration, whose certificates do not depend on its computed pattern. Measured on
     the axis-zero weighting of the GA tests: |Re| / band = 2e-4 .. 2e-3 on four kernels.
 
-    ``eigenvalues`` (of Hlq, already computed) settle the common case cheaply: when none has
-    |Re| within sqrt(10 eps) ||Hlq||_F (the largest band any eigenvalue can have, on the
-    unbalanced norm: larger than on the balanced one) there is nothing to resolve."""
-    if eigenvalues is not None and np.all(np.isfinite(Hlq)):
-        cap = np.sqrt(10.0 * np.finfo(float).eps) * np.linalg.norm(Hlq, "fro")
-        if np.all(np.abs(np.asarray(eigenvalues).real) > cap):
-            return np.zeros(0, complex)
-    w, beta, resolved = eigenvalue_bands(Hlq, return_resolved=True, near=0.0)
+    ``eigenvalues`` (of Hlq, already computed) settle the common case, no eigenvalue within
+    the square-root cap of the axis, without another eigenvalue problem."""
+    w, beta, resolved = eigenvalue_bands(Hlq, return_resolved=True, near=0.0,
+                                         eigenvalues=eigenvalues)
     return w[resolved & (np.abs(w.real) <= beta)]
 
 
@@ -549,13 +545,18 @@ def psd_tolerance(game: _Game, X: np.ndarray, S: np.ndarray, Aw: np.ndarray,
     floor = 10.0 * n * np.finfo(float).eps * lam_max
     if xe[0] >= -floor:
         return floor                       # PSD to rounding: no error bound needed
+    return 10.0 * _first_order_error(game, X, S, Aw) + floor
+
+
+def _first_order_error(game: _Game, X: np.ndarray, S: np.ndarray, Aw: np.ndarray) -> float:
+    """||E||_2 of the Newton correction Aw'E + E Aw = -Res(X) of (R1): X's error to first
+    order (inf if the Lyapunov solve fails)."""
     Res = game.Ab.T @ X + X @ game.Ab + X @ S @ X + game.Q
     try:
         E = sla.solve_continuous_lyapunov(Aw.T, -0.5 * (Res + Res.T))
-        err = float(np.linalg.norm(E, 2)) if np.all(np.isfinite(E)) else np.inf
     except (np.linalg.LinAlgError, ValueError):
-        err = np.inf
-    return 10.0 * err + floor
+        return np.inf
+    return float(np.linalg.norm(E, 2)) if np.all(np.isfinite(E)) else np.inf
 
 
 #: Relative sizes (of max|Q|) of the regularisation Q + eps I used to start Newton.
@@ -699,16 +700,11 @@ def _classify(game: _Game, gamma_s: float, warm: np.ndarray | None = None,
         if res > RICCATI_RTOL:
             continue
         Aw = game.Ab + S @ X
-        if not np.linalg.eigvals(Aw).real.max() < 0:
+        if stability_class(Aw)[0] != "stable":  # the stabilising solution, beyond rounding
             continue
-        Res = game.Ab.T @ X + X @ game.Ab + X @ S @ X + game.Q
-        try:
-            E = sla.solve_continuous_lyapunov(Aw.T, -0.5 * (Res + Res.T))
-        except (np.linalg.LinAlgError, ValueError):
-            continue
+        err = _first_order_error(game, X, S, Aw)
         xe = np.linalg.eigvalsh(X)
-        err = np.linalg.norm(E, 2)
-        if err > LINEARISATION_RTOL * np.abs(xe).max():
+        if not err <= LINEARISATION_RTOL * np.abs(xe).max():
             continue                          # too far from a solution for E to bound it
         if xe[0] < -(X_PSD_RTOL * max(xe[-1], 0.0) + 10.0 * err):
             return _Verdict("infeasible", f"stabilising X indefinite ({route})", X)

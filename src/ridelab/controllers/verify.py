@@ -27,7 +27,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..errors import SolverError
-from ..numerics.stability import eigenvalue_bands, require_hurwitz
+from ..numerics.stability import eigenvalue_bands, require_hurwitz, stability_class
 
 #: Relative tolerance of "on the imaginary axis" for Hamiltonian eigenvalues.
 IMAG_AXIS_RTOL = 1e-9
@@ -129,7 +129,8 @@ def verify_state_feedback(A, B1, B2, C1, D12, K, gamma: float, Z=None, W=None,
 
     Checks (each one recorded in the returned dict):
 
-    * ``max_real_pole``: the largest real part of eig(A + B2 K) is < 0 (Hurwitz);
+    * ``max_real_pole``: the largest real part of eig(A + B2 K); A + B2 K must be Hurwitz
+      beyond its rounding band (:func:`ridelab.numerics.stability.stability_class`);
     * ``hinf_norm``: ||(C1 + D12 K)(sI - A - B2 K)^-1 B1||_inf by :func:`hinf_norm`, and
       ``hinf_margin = 1 - hinf_norm / gamma`` >= -rtol;
     * with an LMI certificate (Z, W): ``z_min_eig_rel`` = lambda_min(Z) / ||Z|| > 0 and
@@ -138,11 +139,13 @@ def verify_state_feedback(A, B1, B2, C1, D12, K, gamma: float, Z=None, W=None,
     A, B1, B2, C1, D12, K = (np.asarray(M, float) for M in (A, B1, B2, C1, D12, K))
     out: dict[str, Any] = {}
     Acl = A + B2 @ K
-    worst = float(np.linalg.eigvals(Acl).real.max())
+    cls, poles, _ = stability_class(Acl)
+    worst = float(poles.real.max())
     out["max_real_pole"] = worst
-    if not worst < 0:
-        raise SolverError(f"verification failed: the closed loop is not Hurwitz (largest real "
-                          f"part {worst:.3g})", status="unstable_closed_loop")
+    if cls != "stable":
+        raise SolverError(f"verification failed: the closed loop is not Hurwitz beyond its "
+                          f"rounding band (largest real part {worst:.3g}, {cls})",
+                          status="unstable_closed_loop")
     if Z is not None:
         Z = 0.5 * (np.asarray(Z, float) + np.asarray(Z, float).T)
         zeig = np.linalg.eigvalsh(Z)

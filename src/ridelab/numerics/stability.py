@@ -40,7 +40,8 @@ from ..errors import ModelStructureError, NumericallyMarginalError
 ROUNDING_FACTOR = 10.0
 
 
-def eigenvalue_bands(A: np.ndarray, return_resolved: bool = False, near: float | None = None):
+def eigenvalue_bands(A: np.ndarray, return_resolved: bool = False, near: float | None = None,
+                     eigenvalues: np.ndarray | None = None):
     """(eigenvalues, rounding bands beta) of a square real matrix (see the module docstring).
 
     beta_i bounds |computed - exact| of eigenvalue i to first order (square-root bound for a
@@ -53,11 +54,14 @@ def eigenvalue_bands(A: np.ndarray, return_resolved: bool = False, near: float |
     With ``near`` = d >= 0, a cheaper answer when no eigenvalue has |Re| <= cap + d (cap the
     square-root bound, the largest band any eigenvalue can have): the eigenvalues without
     eigenvectors, every band set to cap (an upper bound) and every eigenvalue resolved.
-    Decisions about the eigenvalues within d of the imaginary axis are then the same."""
+    Decisions about the eigenvalues within d of the imaginary axis are then the same.
+    ``eigenvalues``: those of A, if already computed (they are those of the balanced A too:
+    a similarity), for the cheap test."""
     A = np.asarray(A, float)
     if near is not None and A.size and np.all(np.isfinite(A)):
         Ab, _ = sla.matrix_balance(A, permute=False)
-        w = sla.eigvals(Ab, check_finite=False)
+        w = (sla.eigvals(Ab, check_finite=False) if eigenvalues is None
+             else np.asarray(eigenvalues, complex))
         cap = np.sqrt(ROUNDING_FACTOR * np.finfo(float).eps) * np.linalg.norm(Ab, "fro")
         if np.all(np.abs(w.real) > cap + near):
             beta = np.full(w.size, cap)
@@ -85,17 +89,9 @@ def stability_class(A: np.ndarray) -> tuple[str, np.ndarray, np.ndarray]:
     """("stable" | "unstable" | "marginal", eigenvalues, bands) of the continuous-time A.
 
     The eigenvectors (for kappa) are computed only when an eigenvalue is closer to the axis
-    than the largest band any eigenvalue can have (the square-root cap)."""
-    A = np.asarray(A, float)
-    if A.size and np.all(np.isfinite(A)):
-        Ab, _ = sla.matrix_balance(A, permute=False)
-        w = sla.eigvals(Ab, check_finite=False)
-        nrm = np.linalg.norm(Ab, "fro")
-        cap = np.sqrt(ROUNDING_FACTOR * np.finfo(float).eps) * nrm
-        if np.all(w.real + cap < 0):
-            return "stable", w, np.full(w.size, cap)
-    w, beta = eigenvalue_bands(A)
-    # (the cheap path above is eigenvalue_bands(A, near=...) specialised to the left half plane)
+    than the largest band any eigenvalue can have (the square-root cap): ``near=0``."""
+    # eigenvectors only if some eigenvalue is within the square-root cap of the axis
+    w, beta = eigenvalue_bands(A, near=0.0)
     if w.size == 0:
         return "stable", w, beta
     if not np.all(np.isfinite(w)):
