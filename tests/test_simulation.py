@@ -367,6 +367,24 @@ def test_pandas_and_csv_round_trip(pade, tmp_path):
                                   res["head_acc_m_s2"].ravel())
 
 
+def test_csv_interrupted_mid_write_keeps_the_previous_file(pade, tmp_path, monkeypatch):
+    """A Ctrl-C while the table is written (raised here from inside pandas' writer) leaves the
+    earlier complete file and no partial or temporary file."""
+    res = simulate(pade, duration_s=0.3, seeds=[2], signals=["head_acc_m_s2"])
+    path = tmp_path / "run.csv"
+    res.to_csv(path)
+    before = path.read_bytes()
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pd.DataFrame, "to_csv", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        res.to_csv(path)
+    assert path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.csv"]
+
+
 def test_from_csv_rejects_foreign_file(tmp_path):
     path = tmp_path / "x.csv"
     path.write_text("a,b\n1,2\n")

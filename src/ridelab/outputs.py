@@ -422,13 +422,6 @@ class RunLock:
         self.release()
 
 
-def lock_output_dir(path: str | os.PathLike, owner: str, field: str = "--out",
-                    note: Callable[[str], None] | None = None) -> RunLock:
-    """:func:`check_output_dir` then an acquired :class:`RunLock` of the folder."""
-    p = check_output_dir(path, owner, field)
-    return RunLock(p, owner, field, note=note).acquire()
-
-
 __all__ = ["atomic_write_with", "atomic_write_bytes", "atomic_write_text", "atomic_write_json",
            "atomic_write_csv", "check_output_dir", "OutputDir", "RunLock", "OutputLockedError",
-           "lock_output_dir", "LOCK_FILE", "MANIFEST_FILE"]
+           "LOCK_FILE", "MANIFEST_FILE"]

@@ -19,6 +19,7 @@ import numpy as np
 
 from .._version import __version__
 from ..errors import DataError
+from ..outputs import atomic_write_text
 from .base import Controller, OutputFeedback, Passive, StateFeedback
 
 FORMAT = "ridelab-controller"
@@ -73,12 +74,8 @@ def controller_to_dict(controller: Controller) -> dict:
 
 
 def save_controller(controller: Controller, path: str | os.PathLike) -> Path:
-    """Write ``controller`` to a JSON file (atomically)."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(controller_to_dict(controller), indent=1), encoding="utf-8")
-    os.replace(tmp, path)
-    return path
+    """Write ``controller`` to a JSON file (atomically: :func:`ridelab.outputs.atomic_write_text`)."""
+    return atomic_write_text(path, json.dumps(controller_to_dict(controller), indent=1))
 
 
 def _field(data: dict, name: str, origin: str, kind=list):

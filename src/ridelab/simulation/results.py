@@ -16,6 +16,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..errors import DataError, RidelabError
+from ..outputs import atomic_write_with
 
 _META_PREFIX = "# ridelab-simulation "
 
@@ -160,14 +161,19 @@ class SimulationResult:
         """Write the wide table, preceded by one comment line with the metadata as JSON.
 
         Values are written with 17 significant digits, so :meth:`from_csv` reads them back
-        exactly.
+        exactly. The file is written atomically (:func:`ridelab.outputs.atomic_write_with`): an
+        interruption leaves the previous file, never a truncated one.
         """
         frame = self.to_pandas("wide")
         header = {"metadata": _jsonable(dict(self.metadata)), "seeds": self.seeds.tolist(),
                   "signals": list(self.signal_names)}
-        with open(path, "w", encoding="utf-8", newline="") as fh:
-            fh.write(_META_PREFIX + json.dumps(header) + "\n")
-            frame.to_csv(fh, index=False, float_format="%.17g")
+
+        def write(tmp):
+            with open(tmp, "w", encoding="utf-8", newline="") as fh:
+                fh.write(_META_PREFIX + json.dumps(header) + "\n")
+                frame.to_csv(fh, index=False, float_format="%.17g")
+
+        atomic_write_with(path, write)
 
     @classmethod
     def from_csv(cls, path: str | os.PathLike) -> "SimulationResult":
