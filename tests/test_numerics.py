@@ -165,6 +165,18 @@ def test_dare_doubling_equals_scipy(monkeypatch):
     assert dare_residual(Phi.T, H.T, Qd, R, X1) < 1e-12
 
 
+def test_dare_with_a_closed_loop_pole_on_the_unit_circle_is_marginal():
+    """x1 at z = 1 is neither controlled nor weighted: the equation has a solution (residual
+    0), but its closed loop keeps the pole at 1 exactly, which no rounding can put inside or
+    outside the circle: NumericallyMarginalError, not a kernel-dependent 'stabilising'."""
+    A, B = np.diag([1.0, 0.5]), np.array([[0.0], [1.0]])
+    with pytest.raises(NumericallyMarginalError, match="unit circle"):
+        dare(A, B, np.diag([0.0, 1.0]), np.eye(1))
+    # with the mode weighted and moved by the input the same equation is stabilising
+    X = dare(A, np.array([[1.0], [1.0]]), np.eye(2), np.eye(1))
+    assert np.all(np.isfinite(X))
+
+
 # --- H-inf structure ---------------------------------------------------------------------
 SCALAR = dict(A=[[1.0]], B1=[[np.sqrt(2.0)]], B2=[[1.0, 1.0]], C1=[[1.0], [0.0], [0.0]],
               D12=[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])

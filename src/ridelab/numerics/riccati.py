@@ -42,7 +42,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..errors import ModelStructureError, NumericallyMarginalError, SolverError
-from .stability import require_hurwitz
+from .stability import eigenvalue_bands, require_hurwitz
 
 #: Relative residual (C2) above which a Riccati solution is rejected.
 RICCATI_RTOL = 1e-8
@@ -260,7 +260,9 @@ def _doubling(A, B, Q, R, maxit: int = 60) -> np.ndarray | None:
 
 def dare(A, B, Q, R, what: str = "discrete Riccati", rtol: float = RICCATI_RTOL,
          info: dict | None = None) -> np.ndarray:
-    """Stabilising X of (D1) (module docstring), residual checked; raises SolverError."""
+    """Stabilising X of (D1) (module docstring), residual checked; raises SolverError, or
+    NumericallyMarginalError when a closed-loop eigenvalue is within its band of the unit
+    circle."""
     A, B = np.asarray(A, float), np.asarray(B, float)
     Q, R = np.asarray(Q, float), np.asarray(R, float)
     X, route, res = None, "scipy", np.inf
@@ -280,8 +282,17 @@ def dare(A, B, Q, R, what: str = "discrete Riccati", rtol: float = RICCATI_RTOL,
         raise SolverError(f"the {what} equation has no solution that passes its residual "
                           f"check (relative residual {res:.3g})", status="residual")
     Acl = A - B @ np.linalg.solve(R + B.T @ X @ B, B.T @ X @ A)
-    if not np.abs(np.linalg.eigvals(Acl)).max() < 1.0:
-        raise SolverError(f"the {what} solution is not stabilising", status="not_stabilising")
+    # inside the unit circle beyond the eigenvalues' rounding bands (|lambda| + beta < 1)
+    w, beta = eigenvalue_bands(Acl)
+    if np.any(np.abs(w) - beta >= 1.0):
+        raise SolverError(f"the {what} solution is not stabilising (spectral radius "
+                          f"{np.abs(w).max():.6g})", status="not_stabilising")
+    if not np.all(np.abs(w) + beta < 1.0):
+        k = int(np.argmax(np.abs(w) + beta))
+        raise NumericallyMarginalError(
+            f"the closed loop of the {what} solution has an eigenvalue of modulus "
+            f"{abs(w[k]):.12g}, within its rounding band {beta[k]:.2g} of the unit circle",
+            value=float(abs(w[k])), band=float(beta[k]))
     if info is not None:
         info.update(route=route, relative_residual=res)
     return X
