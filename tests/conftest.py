@@ -12,13 +12,25 @@
 ``browser``   opens the HTML report in Debian's chromium (set in test_html_report.py).
 """
 
+import dataclasses
 import fcntl
+import gc
 import os
 from pathlib import Path
 
 import pytest
 
 TESTS = Path(__file__).resolve().parent
+
+#: Cyclic garbage collector of the test processes. A worker holds 0.4-0.9 million long-lived
+#: objects (the libraries it imported, the collected tests, the shared fixtures), and each
+#: full collection walks all of them: with CPython's default thresholds (700, 10, 10) the two
+#: workers spent 8.3 s of the suite's ~165 CPU-s in the collector (measured with
+#: ``gc.callbacks``). A first generation of GC_THRESHOLD_0 allocations, and the objects alive
+#: after collection frozen (``gc.freeze``: never collected, as they live to the end anyway),
+#: took it to 4.2 s. Garbage made by the tests is still collected; no test depends on when.
+GC_THRESHOLD_0 = 10_000
+gc.set_threshold(GC_THRESHOLD_0, *gc.get_threshold()[1:])
 
 #: Test modules outside the numerics subset: command-line plumbing, report and HTML layout,
 #: plotting, file formats, the README and the packaging/layering checks.
@@ -121,6 +133,13 @@ def pytest_configure(config):
         threadpool_limits(threads, user_api="openmp")
 
 
+def pytest_collection_finish(session):
+    """The objects alive once the tests are collected live to the end: out of the collector's
+    walks from here on (GC_THRESHOLD_0)."""
+    gc.collect()
+    gc.freeze()
+
+
 def _check_lists(items):
     """A name in the lists above that no longer exists is an error, not a silent no-op."""
     missing = [f"{m}.py" for m in sorted(NOT_NUMERICS | set(LONGEST_FIRST))
@@ -211,6 +230,56 @@ def quick_report(tmp_path_factory, request):
     import ridelab.paper as report_mod
     return _once_per_run(request, tmp_path_factory, "quick-report",
                          lambda out: report_mod.reproduce(out, quick=True))
+
+
+@pytest.fixture(scope="session")
+def paper_lmi_designs(tmp_path_factory, request, plant):
+    """``L2GainDesign(weights=PAPER_RHO, weighting=w, method="lmi").design(plant)`` for both
+    readings of eq (55), once per test run (Clarabel, ~0.75 s a solve), a FastPoleWarning an
+    error; with what the design's LMI (54) returned and the raw answer of its solve, which
+    test_l2.py and test_lmi_certificate.py read instead of solving the same LMI again;
+    shared by the workers (pickled). Returns {weighting: dict(design=, lmi=, scaled=,
+    answer=)}."""
+    import pickle
+    import warnings
+
+    def build(path):
+        from ridelab.controllers import FastPoleWarning, L2GainDesign
+        from ridelab.controllers import _hinf_lmi as hinf_lmi   # to record the LMI's answer
+        from ridelab.controllers import _l2 as l2
+        from ridelab.paper import PAPER_RHO
+        real_solve, real_lmi, out = hinf_lmi._solve, l2.hinf_state_feedback_lmi, {}
+        for weighting in ("quadratic", "literal"):
+            seen = {}
+
+            def solve(data, solver, tol, seen=seen):
+                seen["scaled"], seen["answer"] = data, real_solve(data, solver, tol)
+                return seen["answer"]
+
+            def lmi(*args, seen=seen, **kwargs):
+                seen["lmi"] = real_lmi(*args, **kwargs)
+                return seen["lmi"]
+
+            hinf_lmi._solve, l2.hinf_state_feedback_lmi = solve, lmi
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("error", FastPoleWarning)
+                    design = L2GainDesign(weights=PAPER_RHO, weighting=weighting,
+                                          method="lmi").design(plant)
+            finally:
+                hinf_lmi._solve, l2.hinf_state_feedback_lmi = real_solve, real_lmi
+            # a controller's read-only info (a mappingproxy) does not pickle: its fields do
+            fields = {f.name: getattr(design, f.name) for f in dataclasses.fields(design)}
+            out[weighting] = dict(design=(type(design), fields | {"info": dict(design.info)}),
+                                  **seen)
+        path.write_bytes(pickle.dumps(out))
+
+    cases = pickle.loads(_once_per_run(request, tmp_path_factory, "paper-lmi",
+                                       build).read_bytes())
+    for case in cases.values():
+        cls, fields = case["design"]
+        case["design"] = cls(**fields)
+    return cases
 
 
 #: The optimal designer's problem of the report (driver RMS, vehicle <= passive, the paper's

@@ -8,6 +8,7 @@ After a deliberate change of an example or of ridelab's numbers, regenerate the 
 with ``python examples/NAME.py > examples/output/NAME.txt``.
 """
 
+import gc
 import importlib
 import importlib.util
 import os
@@ -213,6 +214,10 @@ def _sphinx(argv: list[str], log: Path) -> int:
         pid = os.fork()
     if pid == 0:            # the child: build, then exit without this process's exit code
         status = 70
+        # the objects inherited from this worker are not Sphinx's: out of its collector's
+        # walks (measured: the collector took 3.4 s of a 17 s build at the default
+        # thresholds, 1.2 s at the suite's, tests/conftest.py)
+        gc.freeze()
         try:
             fd = os.open(log, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
             os.dup2(fd, 1)

@@ -34,16 +34,20 @@ def problems(plant):
 
 
 @pytest.fixture(scope="module")
-def lmi_results(problems):
-    return {w: hinf_state_feedback_lmi(*data) for w, data in problems.items()}
+def lmi_results(paper_lmi_designs):
+    """LMI (54) of the paper's rho, both readings: the answers of the LMI designs' own solves
+    (tests/conftest.py), the same problems as ``problems``."""
+    return {w: case["lmi"] for w, case in paper_lmi_designs.items()}
 
 
 @pytest.fixture(scope="module")
-def designs(plant):
+def designs(plant, paper_lmi_designs):
     with warnings.catch_warnings():
         warnings.simplefilter("error", FastPoleWarning)
-        return {(w, m): L2GainDesign(weights=PAPER_RHO, weighting=w, method=m).design(plant)
-                for w in ("quadratic", "literal") for m in ("riccati", "lmi")}
+        out = {(w, "riccati"): L2GainDesign(weights=PAPER_RHO, weighting=w,
+                                            method="riccati").design(plant)
+               for w in ("quadratic", "literal")}
+    return out | {(w, "lmi"): case["design"] for w, case in paper_lmi_designs.items()}
 
 
 @pytest.mark.parametrize("weighting", ["quadratic", "literal"])

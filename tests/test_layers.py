@@ -226,8 +226,10 @@ TESTS = Path(__file__).parent
 #: unlisted, nothing listed that is no longer used). This module is not read: it names the
 #: private modules in its floors and in this table.
 WHITE_BOX: dict[str, tuple[str, frozenset[str]]] = {
-    "conftest.py": ("records the raw answer of the optimal designer's covariance SDP for the "
-                    "certificate tests", frozenset({"ridelab.controllers._optimal"})),
+    "conftest.py": ("records the raw answers of the optimal designer's covariance SDP and of "
+                    "the LMI designs' solves for the certificate tests",
+                    frozenset({"ridelab.controllers._hinf_lmi", "ridelab.controllers._l2",
+                               "ridelab.controllers._optimal"})),
     "test_akf_engines.py": ("the compiled engine is compared with the reference engine block "
                             "by block", frozenset({"ridelab.estimation._compiled"})),
     "test_compiled_akf.py": ("numba's refused cache and the compiled kernel's signatures",

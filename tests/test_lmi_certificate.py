@@ -38,22 +38,14 @@ def riccati(data):
 
 
 @pytest.fixture(scope="module")
-def solved(data):
+def solved(paper_lmi_designs):
     """``hinf_state_feedback_lmi`` of ``data`` and the raw Clarabel answer it was given:
-    dict(result=, scaled=, answer=). The tests that relabel or edit an answer at the
-    default tolerance start from this one instead of solving the same problem again."""
-    seen = {}
-
-    def recording(d, solver, tol):
-        seen["scaled"], seen["answer"] = d, REAL_LMI_SOLVE(d, solver, tol)
-        return seen["answer"]
-
-    hinf_lmi._solve = recording
-    try:
-        result = hinf_state_feedback_lmi(*data, check_structure=False)
-    finally:
-        hinf_lmi._solve = REAL_LMI_SOLVE
-    return dict(result=result, **seen)
+    dict(result=, scaled=, answer=), as the LMI design of the paper's rho (quadratic reading,
+    the problem ``data``) solved it once for the run (tests/conftest.py). The tests that
+    relabel or edit an answer at the default tolerance start from this one instead of
+    solving the same problem again (``_relabel`` checks that it is this problem)."""
+    case = paper_lmi_designs["quadratic"]
+    return dict(result=case["lmi"], scaled=case["scaled"], answer=case["answer"])
 
 
 @pytest.fixture(scope="module")
