@@ -140,6 +140,14 @@ def pytest_collection_finish(session):
     gc.freeze()
 
 
+def pytest_unconfigure(config):
+    """Nothing is collected after the session (GC_THRESHOLD_0): the interpreter's exit
+    then skips its walks of every object (measured: a process that has imported what the
+    suite imports exits in 0.04 s instead of 0.36 s, and the last worker took 1.3 s to exit
+    after its last test; the run waits for it)."""
+    gc.freeze()
+
+
 def _check_lists(items):
     """A name in the lists above that no longer exists is an error, not a silent no-op."""
     missing = [f"{m}.py" for m in sorted(NOT_NUMERICS | set(LONGEST_FIRST))
