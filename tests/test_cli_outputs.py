@@ -5,6 +5,7 @@ closes stdout early ends the command quietly; progress on stderr that --quiet si
 
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -15,9 +16,13 @@ import pandas as pd
 import pytest
 
 import ridelab
+from ridelab import cli
 from ridelab.cli import EXIT_READER_GONE, _Heartbeat, main
 from ridelab.errors import DataError
+from ridelab.models import signals as S
+from ridelab.paper import PAPER_RHO
 from ridelab.simulation import SimulationResult
+from ridelab.tuning import COST_SIGNALS, run_sweep
 
 SRC = str(Path(ridelab.__file__).resolve().parents[1])
 
@@ -232,3 +237,49 @@ def test_progress_while_a_long_call_runs_and_quiet_silences_it(capsys, monkeypat
 def test_a_short_call_says_nothing(capsys):
     code, _, err = run(capsys, "analyze")
     assert code == 0 and err == ""
+
+
+#: The interrupted sweep's scenarios: class A at 10 speeds, each designing l2_paper anew.
+SWEEP_SPEEDS = [float(v) for v in range(5, 15)]
+SWEEP_CONTROLLERS = ["passive", "l2_paper"]
+
+
+def test_ctrl_c_in_a_sweep_writes_exactly_the_finished_scenarios(tmp_path, monkeypatch,
+                                                                 capsys):
+    """A real SIGINT as the progress line says that the first scenario is done: ``--out``
+    holds that scenario's rows, equal to the library's sweep of it, the JSON says how many
+    of the scenarios were done, exit 130. (The same path keeps the finished scenarios of a
+    sweep on worker processes, and on a SIGTERM, as simulate's signal tests show for it.)"""
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)   # as from a terminal
+    said = []
+
+    def say(line):
+        said.append(line)
+        if " scenarios done" in line:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    monkeypatch.setattr(cli._ScenarioCount, "EVERY_S", 0.0)   # a line for every scenario
+    monkeypatch.setattr(cli, "_say", say)
+    path = tmp_path / "sweep.csv"
+    try:
+        code = main(["sweep", "--road-classes", "A",
+                     "--speeds", ",".join(f"{v:g}" for v in SWEEP_SPEEDS),
+                     "--controllers", ",".join(SWEEP_CONTROLLERS), "--out", str(path),
+                     "--json"])
+    finally:
+        signal.signal(signal.SIGINT, before)
+    assert code == 130, said
+    assert said[0] == f"ridelab: sweep: 1 of {len(SWEEP_SPEEDS)} scenarios done"
+    assert f"after 1 of {len(SWEEP_SPEEDS)} scenarios; keeping the 1 finished scenario(s)" \
+        in said[1]
+    data = json.loads(capsys.readouterr().out)
+    assert data["interrupted"] and data["scenarios"] == {"done": 1,
+                                                         "requested": len(SWEEP_SPEEDS)}
+    kept = pd.read_csv(path)
+    full = run_sweep(["A"], SWEEP_SPEEDS[:1], SWEEP_CONTROLLERS, paper_rho=PAPER_RHO)
+    assert len(kept) == len(full) == len(SWEEP_CONTROLLERS) * (
+        len(S.TABLE4_INDICES + S.CONTROL_INPUTS) + len(COST_SIGNALS))
+    for column in ("road_class", "speed_m_s", "controller", "signal", "status"):
+        assert list(kept[column]) == list(full[column]), column
+    # the CSV holds every digit (the same design, in the same process)
+    np.testing.assert_array_equal(kept["rms"], full["rms"].astype(float))

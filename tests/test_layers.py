@@ -245,8 +245,10 @@ WHITE_BOX: dict[str, tuple[str, frozenset[str]]] = {
                            frozenset({"ridelab.simulation._engine",
                                       "ridelab.simulation._engine._check_system",
                                       "ridelab.simulation._engine._plan"})),
-    "test_cli_outputs.py": ("the CLI's heartbeat runs at a test's pace and its lines are "
-                            "watched", frozenset({"ridelab.cli._Heartbeat", "ridelab.cli._say"})),
+    "test_cli_outputs.py": ("the CLI's heartbeat and sweep count run at a test's pace and "
+                            "their lines are watched",
+                            frozenset({"ridelab.cli._Heartbeat", "ridelab.cli._ScenarioCount",
+                                       "ridelab.cli._say"})),
     "test_cli_validation.py": ("the size check is timed on its own; long work is made to "
                                "block to test Ctrl-C",
                                frozenset({"ridelab.cli._check_size", "ridelab.cli._load_params",

@@ -15,7 +15,8 @@ from ridelab.models import signals as S
 from ridelab.tuning import COST_SIGNALS
 from ridelab.paper import PAPER_RHO
 from ridelab.params import paper_parameters
-from ridelab.tuning import COLUMNS, ProcessExecutor, run_sweep
+from ridelab.tuning import (COLUMNS, ProcessExecutor, SerialExecutor, SweepInterrupted,
+                            run_sweep)
 
 
 @pytest.fixture(scope="module")
@@ -205,3 +206,48 @@ def test_a_controller_period_adds_the_sampled_rms():
     assert t[t.signal.isin(COST_SIGNALS)]["sampled_rms"].isna().all()
     with pytest.raises(ParameterError, match="sample_time_s"):
         run_sweep(["B"], [20.0], ["passive"], sample_time_s=0.0)
+
+
+class _InterruptedAfter(SerialExecutor):
+    """The serial executor, with a Ctrl-C right after the ``k``-th scenario is done."""
+
+    def __init__(self, k):
+        self.k = k
+
+    def map_as_completed(self, fn, shared, items):
+        if self.k == 0:
+            raise KeyboardInterrupt
+        for i, result in super().map_as_completed(fn, shared, items):
+            yield i, result
+            if i + 1 == self.k:
+                raise KeyboardInterrupt
+
+
+def test_an_interrupted_sweep_keeps_the_finished_scenarios(table):
+    """Ctrl-C after 2 of the 4 scenarios: SweepInterrupted carries their rows, equal to the
+    uninterrupted sweep's (the scenarios are independent; the progress callback saw them)."""
+    seen = []
+    with pytest.raises(SweepInterrupted) as exc:
+        run_sweep(["B", "C"], [20.0, 30.0], ["passive", "lqg", "l2_paper", "l2_tuned"],
+                  tuned_rho=PAPER_RHO, paper_rho=PAPER_RHO, executor=_InterruptedAfter(2),
+                  progress=lambda done, total: seen.append((done, total)))
+    kept = exc.value.table
+    assert (exc.value.n_done, exc.value.n_scenarios) == (2, 4) and seen == [(1, 4), (2, 4)]
+    assert "after 2 of 4 scenarios" in str(exc.value)
+    assert tuple(kept.columns) == COLUMNS and len(kept) == len(table) // 2
+    pd.testing.assert_frame_equal(kept, table.iloc[:len(kept)].reset_index(drop=True))
+    # an interrupt before the first scenario keeps an empty table of the same columns
+    with pytest.raises(SweepInterrupted) as none:
+        run_sweep(["B"], [20.0], ["passive"], executor=_InterruptedAfter(0))
+    assert none.value.n_done == 0 and tuple(none.value.table.columns) == COLUMNS
+
+
+def test_processes_yield_every_scenario_once_as_it_is_done():
+    """map_as_completed on worker processes: each item once, its result as fn gives it."""
+    with ProcessExecutor(2) as ex:
+        got = dict(ex.map_as_completed(_square, None, list(range(7))))
+    assert got == {i: i * i for i in range(7)}
+
+
+def _square(_shared, chunk):
+    return [x * x for x in chunk]

@@ -1735,7 +1735,8 @@ _SWEEP_DEFAULT_CONTROLLERS = "passive,lqg,l2_paper"
 def cmd_sweep(args) -> int:
     from .outputs import atomic_write_csv
     from .paper import PAPER_RHO
-    from .tuning import make_executor, read_tuned_weights, recorded_parameters, run_sweep
+    from .tuning import (SweepInterrupted, make_executor, read_tuned_weights,
+                         recorded_parameters, run_sweep)
     owner = "ridelab sweep"
     classes = _items(owner, "--road-classes", args.road_classes, "comma-separated ISO 8608 "
                      "road classes A..H, e.g. A,B,C")
@@ -1781,22 +1782,58 @@ def cmd_sweep(args) -> int:
         tuned_rho, tuned_rtol = run.weights, run.rtol
         if "l2_tuned" not in controllers:
             controllers.append("l2_tuned")
-    with make_executor(args.workers, args.scheduler) as ex, _Heartbeat("sweep", args.quiet):
-        df = run_sweep(classes, speeds, controllers, tuned_rho, params, ex,
-                       paper_rho=PAPER_RHO if "l2_paper" in controllers and not args.model
-                       else None, tuned_rtol=tuned_rtol, sample_time_s=args.sample_time_s,
-                       signals=signals)
-    if args.out:
+    n_scenarios = len(classes) * len(speeds)
+    df, n_done, interrupted = None, n_scenarios, False
+    try:
+        with make_executor(args.workers, args.scheduler) as ex, \
+                _Heartbeat("sweep", args.quiet):
+            df = run_sweep(classes, speeds, controllers, tuned_rho, params, ex,
+                           paper_rho=PAPER_RHO if "l2_paper" in controllers and not args.model
+                           else None, tuned_rtol=tuned_rtol, sample_time_s=args.sample_time_s,
+                           signals=signals, progress=None if args.quiet else _ScenarioCount())
+    except SweepInterrupted as exc:
+        df, n_done, interrupted = exc.table, exc.n_done, True
+        _say(f"ridelab: interrupted{_interrupt_cause()}: {exc}; keeping the {exc.n_done} "
+             "finished scenario(s)")
+    except KeyboardInterrupt:
+        if df is None:
+            raise
+        # while the workers were being shut down: the sweep itself had finished
+        interrupted = True
+        _say(f"ridelab: interrupted{_interrupt_cause()} after the sweep had finished; keeping "
+             f"all {n_scenarios} scenarios")
+    if args.out and len(df):
         atomic_write_csv(args.out, df, index=False)
         _say(f"wrote {args.out}")
     if args.json:
         rows = [{k: (None if isinstance(v, float) and not math.isfinite(v) else v)
                  for k, v in row.items()} for row in df.to_dict(orient="records")]
-        _emit({"columns": list(df.columns), "rows": rows, "csv": args.out,
-               "tuned_rho": None if tuned_rho is None else list(tuned_rho)}, True)
+        _emit({"columns": list(df.columns), "rows": rows, "csv": args.out if len(df) else None,
+               "tuned_rho": None if tuned_rho is None else list(tuned_rho),
+               "interrupted": interrupted,
+               "scenarios": {"done": n_done, "requested": n_scenarios}}, True)
     elif not args.out:
         print(df.to_string(index=False))
-    return 0
+    return EXIT_INTERRUPTED if interrupted else 0
+
+
+class _ScenarioCount:
+    """sweep's progress on stderr: ``ridelab: sweep: K of N scenarios done`` once the sweep
+    has run EVERY_S seconds, then at most every EVERY_S seconds, and after the last scenario
+    if it spoke before (nothing for a sweep that ends sooner, as :class:`_Heartbeat`)."""
+
+    EVERY_S = 1.0
+
+    def __init__(self):
+        import time
+        self._since, self._spoke = time.monotonic(), False
+
+    def __call__(self, done: int, total: int) -> None:
+        import time
+        now = time.monotonic()
+        if now - self._since >= self.EVERY_S or (done == total and self._spoke):
+            self._since, self._spoke = now, True
+            _say(f"ridelab: sweep: {done} of {total} scenarios done")
 
 
 def _file_version(path) -> tuple[int, int] | None:
@@ -2274,7 +2311,7 @@ def _main(argv: Sequence[str] | None) -> int:
         return EXIT_USER_ERROR
     except KeyboardInterrupt as exc:
         if not isinstance(exc, _AlreadyReported):
-            # the commands that keep partial results (simulate, tune, reproduce) say what
+            # the commands that keep partial results (simulate, sweep, tune, reproduce) say what
             # they kept themselves; the others write their outputs only when they finish
             _say(f"ridelab: interrupted{_interrupt_cause()} before the command finished; "
                  f"no output file is left half-written")

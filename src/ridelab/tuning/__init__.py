@@ -80,6 +80,8 @@ COST_SIGNALS            constant
 run_sweep               The sweep as a tidy :class:`pandas.DataFrame` (columns
                         :data:`COLUMNS`), rows ordered by road class, speed, controller,
                         signal (the order of the arguments).
+SweepInterrupted        Ctrl-C (or SIGTERM in the CLI) during :func:`ridelab.tuning.run_sweep`:
+                        ``.table`` holds the rows of every scenario finished before it.
 THREAD_VARIABLES        The BLAS/OpenMP thread-count variables a worker process is started with.
 split_chunks            Split ``items`` into at most ``n_chunks`` contiguous, nearly equal,
                         non-empty lists.
@@ -104,7 +106,7 @@ from ._problem import (EVALUATED, FAILED_PENALTY, FITNESS_INDICES, FITNESS_RTOL,
                        limit_summary, load_bounds, table4_summary)
 from ._resolve import (ResolvedController, TunedWeights, parameter_differences,
                        read_tuned_weights, recorded_parameters, resolve_controller)
-from ._sweep import COLUMNS, COST_SIGNALS, run_sweep
+from ._sweep import COLUMNS, COST_SIGNALS, SweepInterrupted, run_sweep
 
 __all__ = ["TuningProblem", "SearchBounds", "FitnessData", "load_bounds", "evaluate_candidate",
            "table4_summary", "FITNESS_INDICES", "EVALUATED", "FAILED_PENALTY", "CHECKPOINT_FILE",
@@ -112,6 +114,7 @@ __all__ = ["TuningProblem", "SearchBounds", "FitnessData", "load_bounds", "evalu
            "GAConfig", "MissingDependencyError", "ProcessExecutor", "ResolvedController",
            "SerialExecutor", "TuningResult", "load_checkpoint", "load_result", "make_executor",
            "offspring", "parameter_differences", "read_tuned_weights", "recorded_parameters",
-           "resolve_controller", "run_ga", "run_sweep", "COST_SIGNALS", "split_chunks", "validate_checkpoint",
+           "resolve_controller", "run_ga", "run_sweep", "SweepInterrupted", "COST_SIGNALS",
+           "split_chunks", "validate_checkpoint",
            "worker_blas_threads", "worker_environment", "write_json_atomic", "THREAD_VARIABLES", "candidate_summary",
            "limit_summary", "TunedWeights"]

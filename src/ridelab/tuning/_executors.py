@@ -2,7 +2,9 @@
 
 All three take ``map_chunks(fn, shared, chunks)`` -> ``[fn(shared, chunk) for chunk in chunks]``
 in input order, so the GA (which draws every random number in the main process and only
-sends deterministic work out) gives bit-identical results on any of them:
+sends deterministic work out) gives bit-identical results on any of them; and
+``map_as_completed(fn, shared, items)``, which yields each item's result as soon as it is
+done (the sweep keeps the finished scenarios when it is interrupted):
 
 * :class:`SerialExecutor` - in this process.
 * :class:`ProcessExecutor` - local worker processes (``workers=None``: all cores), with the
@@ -28,7 +30,7 @@ import multiprocessing as mp
 import os
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 from ..errors import ParameterError, RidelabError
 
@@ -80,6 +82,15 @@ class Executor:
         for res in self.map_chunks(fn, shared, chunks):
             out.extend(res)
         return out
+
+    def map_as_completed(self, fn: Callable, shared: Any,
+                         items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
+        """(i, fn(shared, [items[i]])[0]) for every item, each as soon as it is done (in no
+        set order where the work runs in parallel), so that a caller interrupted part way
+        keeps what was finished. Closing the iterator early (or an interrupt while it
+        waits) cancels the items not yet started. Here: one item after another."""
+        for i, item in enumerate(items):
+            yield i, self.map_chunks(fn, shared, [[item]])[0][0]
 
     def describe(self) -> dict[str, Any]:
         return {"kind": self.kind, "n_workers": self.n_workers}
@@ -221,6 +232,16 @@ class ProcessExecutor(Executor):
         futures = [self._pool.submit(fn, shared, c) for c in chunks]
         return [f.result() for f in futures]
 
+    def map_as_completed(self, fn, shared, items):
+        from concurrent.futures import as_completed
+        futures = {self._pool.submit(fn, shared, [item]): i for i, item in enumerate(items)}
+        try:
+            for f in as_completed(futures):
+                yield futures[f], f.result()[0]
+        finally:
+            for f in futures:
+                f.cancel()
+
     def close(self):
         self._pool.shutdown(wait=True, cancel_futures=True)
 
@@ -267,14 +288,28 @@ class DaskExecutor(Executor):
                                    f"{err}") from None
         self.n_workers = max(1, len(self._client.scheduler_info().get("workers", {})))
 
-    def map_chunks(self, fn, shared, chunks):
+    def _scattered(self, shared):
+        """``shared`` on every worker, scattered once per shared object (hash=False: a fresh
+        key, so releasing an earlier future never cancels these tasks)."""
         if self._shared is None or self._shared[0] is not shared:
-            # scatter once per shared object (hash=False: a fresh key, so releasing an
-            # earlier future never cancels these tasks)
             self._shared = (shared, self._client.scatter(shared, broadcast=True, hash=False))
-        data = self._shared[1]
+        return self._shared[1]
+
+    def map_chunks(self, fn, shared, chunks):
+        data = self._scattered(shared)
         futures = [self._client.submit(fn, data, c, pure=False) for c in chunks]
         return self._client.gather(futures)
+
+    def map_as_completed(self, fn, shared, items):
+        from distributed import as_completed
+        data = self._scattered(shared)
+        futures = {self._client.submit(fn, data, [item], pure=False): i
+                   for i, item in enumerate(items)}
+        try:
+            for f in as_completed(futures):
+                yield futures[f], f.result()[0]
+        finally:
+            self._client.cancel(list(futures))
 
     def describe(self):
         return {"kind": self.kind, "n_workers": self.n_workers,

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -34,7 +34,7 @@ from ..errors import ParameterError
 from ..models import signals as S
 from ..params import ISO8608_CLASSES, Parameters, paper_parameters
 from ._executors import Executor, SerialExecutor
-from ._sweep_model import run_model_sweep, signal_rows
+from ._sweep_model import SweepInterrupted, evaluate_scenarios, run_model_sweep, signal_rows
 
 CONTROLLERS = ("passive", "lqg", "l2_paper", "l2_tuned")
 SIGNALS = S.TABLE4_INDICES + S.CONTROL_INPUTS
@@ -170,7 +170,8 @@ def run_sweep(road_classes: Sequence[str] = ("A", "B", "C"),
               tuned_rho: Sequence[float] | None = None, params: Parameters | None = None,
               executor: Executor | None = None, redesign: bool = True,
               paper_rho: Sequence[float] | None = None, tuned_rtol: float | None = None,
-              sample_time_s: float | None = None, signals: Sequence[str] | None = None):
+              sample_time_s: float | None = None, signals: Sequence[str] | None = None,
+              progress: Callable[[int, int], None] | None = None):
     """The sweep as a tidy :class:`pandas.DataFrame` (columns :data:`COLUMNS`), rows ordered
     by road class, speed, controller, signal (the order of the arguments). ``params``: the
     seed paper's car's parameters, or a :class:`ridelab.models.ModelSetup` (a model of the
@@ -181,7 +182,11 @@ def run_sweep(road_classes: Sequence[str] = ("A", "B", "C"),
     gamma tolerance of the ``l2_tuned`` designs (None: the designer's default; a tuning run's
     own is :attr:`ridelab.tuning._resolve.TunedWeights.rtol`). ``sample_time_s``: also the
     RMS of every signal with the controller run at that period (``sampled_rms``; a loop that
-    is unstable when sampled is a row's failure, its reason in ``status``)."""
+    is unstable when sampled is a row's failure, its reason in ``status``). ``progress``:
+    called with (scenarios done, scenarios) as each (road class, speed) is finished.
+
+    Interrupted (Ctrl-C), it raises :class:`SweepInterrupted`, whose ``table`` holds the
+    rows of the scenarios already finished, each as the uninterrupted sweep has it."""
     if sample_time_s is not None and not (isinstance(sample_time_s, (int, float))
                                           and not isinstance(sample_time_s, bool)
                                           and math.isfinite(sample_time_s)
@@ -214,7 +219,8 @@ def run_sweep(road_classes: Sequence[str] = ("A", "B", "C"),
             raise ParameterError("run_sweep", "scenarios", "at least one class, speed and "
                                  "controller", (classes, speeds, names))
         rows = run_model_sweep(params, classes, speeds, names, executor or SerialExecutor(),
-                               None if signals is None else list(signals), sample_time_s)
+                               None if signals is None else list(signals), sample_time_s,
+                               COLUMNS, progress)
         return pd.DataFrame(rows, columns=list(COLUMNS))
     for n in names:
         if n not in CONTROLLERS and not Path(n).is_file():
@@ -236,10 +242,10 @@ def run_sweep(road_classes: Sequence[str] = ("A", "B", "C"),
              if not redesign or n not in CONTROLLERS}
     scenarios = [(c, v) for c in classes for v in speeds]
     executor = executor or SerialExecutor()
-    blocks = executor.map(_scenario, (params, specs, names, redesign, l2_weights,
-                                      sample_time_s), scenarios)
-    rows = [r for block in blocks for r in block]
+    rows = evaluate_scenarios(executor, _scenario, (params, specs, names, redesign,
+                                                    l2_weights, sample_time_s),
+                              scenarios, COLUMNS, progress)
     return pd.DataFrame(rows, columns=list(COLUMNS))
 
 
-__all__ = ["run_sweep", "CONTROLLERS", "COLUMNS", "SIGNALS", "COST_SIGNALS"]
+__all__ = ["run_sweep", "SweepInterrupted", "CONTROLLERS", "COLUMNS", "SIGNALS", "COST_SIGNALS"]

@@ -22,7 +22,7 @@ that period (:func:`ridelab.analysis.evaluate_sampled`, exact over continuous ti
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 from ..errors import ParameterError, PlantMismatchError
 from ..models import ModelSetup, signals as S
@@ -134,9 +134,44 @@ def _model_scenario(shared, chunk) -> list[list[dict[str, Any]]]:
     return out
 
 
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C (or SIGTERM in the CLI) during :func:`ridelab.tuning.run_sweep`: ``.table``
+    holds the rows of every scenario finished before it, in the sweep's order, each equal to
+    that scenario's rows in the uninterrupted sweep (the scenarios are independent);
+    ``.n_done`` of ``.n_scenarios`` were finished."""
+
+    def __init__(self, table, n_done: int, n_scenarios: int):
+        self.table, self.n_done, self.n_scenarios = table, n_done, n_scenarios
+        super().__init__(f"sweep interrupted after {n_done} of {n_scenarios} scenarios")
+
+
+def evaluate_scenarios(executor: Executor, fn, shared, scenarios: Sequence[Any],
+                       columns: Sequence[str],
+                       progress: Callable[[int, int], None] | None = None
+                       ) -> list[dict[str, Any]]:
+    """The rows of ``fn(shared, [scenario])`` for every scenario, in the scenarios' order,
+    each scenario's rows taken as soon as it is done (:meth:`Executor.map_as_completed`);
+    ``progress(done, total)`` after each. Interrupted, raises :class:`SweepInterrupted`
+    with the finished scenarios' rows as a DataFrame of ``columns``."""
+    done: dict[int, list[dict[str, Any]]] = {}
+    try:
+        for i, rows in executor.map_as_completed(fn, shared, scenarios):
+            done[i] = rows
+            if progress is not None:
+                progress(len(done), len(scenarios))
+    except KeyboardInterrupt:
+        import pandas as pd
+        rows = [r for i in sorted(done) for r in done[i]]
+        raise SweepInterrupted(pd.DataFrame(rows, columns=list(columns)), len(done),
+                               len(scenarios)) from None
+    return [r for i in range(len(scenarios)) for r in done[i]]
+
+
 def run_model_sweep(setup: ModelSetup, classes: Sequence[str], speeds: Sequence[float],
                     names: Sequence[str], executor: Executor, signals: Sequence[str] | None,
-                    sample_time_s: float | None) -> list[dict[str, Any]]:
+                    sample_time_s: float | None, columns: Sequence[str],
+                    progress: Callable[[int, int], None] | None = None
+                    ) -> list[dict[str, Any]]:
     """The rows of the sweep of ``setup`` (module docstring); the arguments checked by
     :func:`ridelab.tuning.run_sweep`."""
     controllers = check_model_controllers(names, setup)
@@ -147,6 +182,6 @@ def run_model_sweep(setup: ModelSetup, classes: Sequence[str], speeds: Sequence[
                 raise ParameterError("run_sweep", "signals", f"outputs of the model "
                                      f"{setup.name} ({', '.join(sorted(outputs))})", sig)
     scenarios = [(c, v) for c in classes for v in speeds]
-    blocks = executor.map(_model_scenario, (setup, controllers, signals, sample_time_s),
-                          scenarios)
-    return [r for block in blocks for r in block]
+    return evaluate_scenarios(executor, _model_scenario,
+                              (setup, controllers, signals, sample_time_s), scenarios, columns,
+                              progress)
