@@ -12,7 +12,6 @@
 ``browser``   opens the HTML report in Debian's chromium (set in test_html_report.py).
 """
 
-import dataclasses
 import fcntl
 import gc
 import os
@@ -276,18 +275,11 @@ def paper_lmi_designs(tmp_path_factory, request, plant):
                                           method="lmi").design(plant)
             finally:
                 hinf_lmi._solve, l2.hinf_state_feedback_lmi = real_solve, real_lmi
-            # a controller's read-only info (a mappingproxy) does not pickle: its fields do
-            fields = {f.name: getattr(design, f.name) for f in dataclasses.fields(design)}
-            out[weighting] = dict(design=(type(design), fields | {"info": dict(design.info)}),
-                                  **seen)
+            out[weighting] = dict(design=design, **seen)
         path.write_bytes(pickle.dumps(out))
 
-    cases = pickle.loads(_once_per_run(request, tmp_path_factory, "paper-lmi",
-                                       build).read_bytes())
-    for case in cases.values():
-        cls, fields = case["design"]
-        case["design"] = cls(**fields)
-    return cases
+    return pickle.loads(_once_per_run(request, tmp_path_factory, "paper-lmi",
+                                      build).read_bytes())
 
 
 #: The optimal designer's problem of the report (driver RMS, vehicle <= passive, the paper's

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from types import MappingProxyType
 from typing import Any, Mapping
 
 import numpy as np
@@ -21,6 +22,28 @@ def frozen_array(a) -> np.ndarray:
     a = np.array(a, dtype=float, copy=True)
     a.setflags(write=False)
     return a
+
+
+def rebuilt(cls, values: dict[str, Any]):
+    """``cls(**values)``: how :func:`frozen_reduce` unpickles an instance."""
+    return cls(**values)
+
+
+def frozen_reduce(obj, protocol: int = 2) -> tuple:
+    """``__reduce_ex__`` of a frozen dataclass that keeps mappings as read-only views
+    (``types.MappingProxyType``, which does not pickle): the instance is rebuilt by its
+    constructor from its init fields, each view passed as a plain dict, so the copy is
+    checked and frozen as a new instance is (a designed controller or a plant sent to a
+    process pool, or saved with pickle). An instance of a subclass that is not a
+    dataclass pickles as Python pickles any object."""
+    if not dataclasses.is_dataclass(obj):
+        return object.__reduce_ex__(obj, protocol)
+    values = {}
+    for f in dataclasses.fields(obj):
+        if f.init:
+            value = getattr(obj, f.name)
+            values[f.name] = dict(value) if isinstance(value, MappingProxyType) else value
+    return rebuilt, (type(obj), values)
 
 
 def _as_float(owner: str, name: str, value: Any, expected: str) -> float:

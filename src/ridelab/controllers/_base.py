@@ -15,6 +15,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from .._validation import frozen_array as _frozen
+from .._validation import frozen_reduce
 from .._validation import positive
 from ..errors import ModelStructureError, ParameterError
 from ..models import NamedStateSpace, zoh_matrices
@@ -37,6 +38,9 @@ class Controller:
 
     def closed_loop(self, plant: NamedStateSpace) -> NamedStateSpace:  # pragma: no cover
         raise NotImplementedError
+
+    #: pickled through the constructor, ``info`` as a plain dict (:func:`frozen_reduce`)
+    __reduce_ex__ = frozen_reduce
 
 
 @dataclass(frozen=True, eq=False)

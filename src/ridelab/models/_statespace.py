@@ -13,6 +13,7 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 
 from .._validation import frozen_array as _frozen
+from .._validation import frozen_reduce
 from ..errors import ParameterError, RidelabError
 
 
@@ -42,6 +43,9 @@ class NamedStateSpace:
     input_names: tuple[str, ...]
     output_names: tuple[str, ...]
     meta: Mapping[str, Any] = field(default_factory=dict)
+
+    #: pickled through the constructor, ``meta`` as a plain dict (:func:`frozen_reduce`)
+    __reduce_ex__ = frozen_reduce
 
     def __post_init__(self):
         for name in ("A", "B", "C", "D"):
