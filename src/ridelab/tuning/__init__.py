@@ -44,6 +44,8 @@ DEFAULT_GENERATIONS     constant
 DEFAULT_POPULATION      constant
 DaskExecutor            A Dask distributed cluster: ``scheduler`` address, or a new
                         LocalCluster.
+Executor                Interface of the executors: ``map_chunks``, ``map``,
+                        ``map_as_completed``, ``describe``; subclass it for another backend.
 FITNESS_RTOL            constant
 GAConfig                Hyperparameters: ``population`` (even, >= 4), ``generations`` (>=
                         0), ``seed`` (int >= 0), ``crossover_probability`` per pair,
@@ -97,8 +99,8 @@ write_json_atomic       Write ``obj`` as JSON to ``path`` atomically (temp file 
 
 from ._checkpoint import (CHECKPOINT_FILE, load_checkpoint, load_result, validate_checkpoint,
                           write_json_atomic)
-from ._executors import (DaskExecutor, MissingDependencyError, ProcessExecutor, SerialExecutor,
-                         make_executor, split_chunks, worker_blas_threads,
+from ._executors import (DaskExecutor, Executor, MissingDependencyError, ProcessExecutor,
+                         SerialExecutor, make_executor, split_chunks, worker_blas_threads,
                          worker_environment, THREAD_VARIABLES)
 from ._ga import DEFAULT_GENERATIONS, DEFAULT_POPULATION, GAConfig, TuningResult, offspring, run_ga
 from ._problem import (EVALUATED, FAILED_PENALTY, FITNESS_INDICES, FITNESS_RTOL, FitnessData,
@@ -110,7 +112,8 @@ from ._sweep import COLUMNS, COST_SIGNALS, SweepInterrupted, run_sweep
 
 __all__ = ["TuningProblem", "SearchBounds", "FitnessData", "load_bounds", "evaluate_candidate",
            "table4_summary", "FITNESS_INDICES", "EVALUATED", "FAILED_PENALTY", "CHECKPOINT_FILE",
-           "COLUMNS", "DEFAULT_GENERATIONS", "DEFAULT_POPULATION", "DaskExecutor", "FITNESS_RTOL",
+           "COLUMNS", "DEFAULT_GENERATIONS", "DEFAULT_POPULATION", "DaskExecutor", "Executor",
+           "FITNESS_RTOL",
            "GAConfig", "MissingDependencyError", "ProcessExecutor", "ResolvedController",
            "SerialExecutor", "TuningResult", "load_checkpoint", "load_result", "make_executor",
            "offspring", "parameter_differences", "read_tuned_weights", "recorded_parameters",

@@ -66,7 +66,13 @@ def split_chunks(items: Sequence[Any], n_chunks: int) -> list[list[Any]]:
 
 
 class Executor:
-    """Interface. ``n_workers`` (for chunking), ``describe()`` (JSON-ready), ``map_chunks``."""
+    """Interface of the executors: ``map_chunks``, ``map``, ``map_as_completed``,
+    ``describe``; subclass it for another backend.
+
+    A subclass sets ``n_workers`` (for chunking) and ``kind`` and implements
+    :meth:`map_chunks`; :meth:`map_as_completed` runs the items one after another through
+    it unless the subclass yields them as its workers finish them. ``describe()`` is
+    JSON-ready."""
 
     n_workers: int = 1
     kind: str = "executor"
