@@ -12,6 +12,7 @@
 ``browser``   opens the HTML report in Debian's chromium (set in test_html_report.py).
 """
 
+import atexit
 import fcntl
 import gc
 import os
@@ -21,15 +22,17 @@ import pytest
 
 TESTS = Path(__file__).resolve().parent
 
-#: Cyclic garbage collector of the test processes. A worker holds 0.4-0.9 million long-lived
+#: Cyclic garbage collector of the test session. A worker holds 0.4-0.9 million long-lived
 #: objects (the libraries it imported, the collected tests, the shared fixtures), and each
 #: full collection walks all of them: with CPython's default thresholds (700, 10, 10) the two
 #: workers spent 8.3 s of the suite's ~165 CPU-s in the collector (measured with
 #: ``gc.callbacks``). A first generation of GC_THRESHOLD_0 allocations, and the objects alive
-#: after collection frozen (``gc.freeze``: never collected, as they live to the end anyway),
-#: took it to 4.2 s. Garbage made by the tests is still collected; no test depends on when.
+#: after collection frozen (``gc.freeze``: left out of the walks, as they live to the end of
+#: the session), took it to 4.2 s. Garbage made by the tests is still collected; no test
+#: depends on when. Both are undone when the session ends (pytest_unconfigure), so a process
+#: that runs pytest in-process keeps its own collector.
 GC_THRESHOLD_0 = 10_000
-gc.set_threshold(GC_THRESHOLD_0, *gc.get_threshold()[1:])
+_GC_THRESHOLD_BEFORE = gc.get_threshold()
 
 #: Test modules outside the numerics subset: command-line plumbing, report and HTML layout,
 #: plotting, file formats, the README and the packaging/layering checks.
@@ -103,7 +106,9 @@ def pytest_xdist_auto_num_workers(config):
 
 
 def pytest_configure(config):
-    """Under ``-n N`` the N workers share the CPUs: each runs ``cpus // N`` BLAS and OpenMP
+    """The collector's first generation for the session (GC_THRESHOLD_0).
+
+    Under ``-n N`` the N workers share the CPUs: each runs ``cpus // N`` BLAS and OpenMP
     threads (one on this 2-core machine), as ridelab's own worker pools do
     (:data:`ridelab.tuning.THREAD_VARIABLES`), and so do the processes its tests start. N
     workers each running OpenBLAS's default of one thread per CPU oversubscribe the cores:
@@ -115,6 +120,7 @@ def pytest_configure(config):
     without importing ridelab (0.5 s before the first worker starts). A worker has loaded
     its BLAS by the time it can read the names, so its own pools are limited at run time
     (threadpoolctl) and the variables are set for the processes it starts."""
+    gc.set_threshold(GC_THRESHOLD_0, *_GC_THRESHOLD_BEFORE[1:])
     workerinput = getattr(config, "workerinput", None)
     if workerinput is None or int(workerinput.get("workercount", 1)) < 2:
         return
@@ -140,11 +146,18 @@ def pytest_collection_finish(session):
 
 
 def pytest_unconfigure(config):
-    """Nothing is collected after the session (GC_THRESHOLD_0): the interpreter's exit
-    then skips its walks of every object (measured: a process that has imported what the
-    suite imports exits in 0.04 s instead of 0.36 s, and the last worker took 1.3 s to exit
-    after its last test; the run waits for it)."""
-    gc.freeze()
+    """Every object frozen for the interpreter's exit, so that the exit does not walk them
+    (measured: a process that has imported what the suite imports exits in 0.04 s instead
+    of 0.36 s; the last worker took 1.3 s to exit after its last test, and the run waits for
+    it). A pytest-xdist worker exists for the session only: frozen now (unfreezing first
+    costs that walk again, measured 1.2 s). Any other process may go on after running pytest
+    in-process: its collector is given back as it was (GC_THRESHOLD_0), and frozen at exit."""
+    if hasattr(config, "workerinput"):
+        gc.freeze()
+        return
+    gc.unfreeze()
+    gc.set_threshold(*_GC_THRESHOLD_BEFORE)
+    atexit.register(gc.freeze)
 
 
 def _check_lists(items):

@@ -2,6 +2,7 @@
 
 import dataclasses
 import math
+import time
 
 import numpy as np
 import pandas as pd
@@ -245,9 +246,34 @@ def test_an_interrupted_sweep_keeps_the_finished_scenarios(table):
 def test_processes_yield_every_scenario_once_as_it_is_done():
     """map_as_completed on worker processes: each item once, its result as fn gives it."""
     with ProcessExecutor(2) as ex:
-        got = dict(ex.map_as_completed(_square, None, list(range(7))))
-    assert got == {i: i * i for i in range(7)}
+        got = list(ex.map_as_completed(_square, None, list(range(7))))
+    assert sorted(got) == [(i, i * i) for i in range(7)]
 
 
 def _square(_shared, chunk):
     return [x * x for x in chunk]
+
+
+def _mark(directory, chunk):
+    """Leave a file per item run, after 0.2 s (so that items are still waiting when the
+    first one is done)."""
+    time.sleep(0.2)
+    for x in chunk:
+        (directory / f"{x}.ran").touch()
+    return list(chunk)
+
+
+def test_closing_map_as_completed_cancels_the_items_not_started(tmp_path):
+    """One worker, seven items: the first result taken, the iterator closed. The pool then
+    runs only what it had already handed to its worker: the finished item, the running one
+    and the call queue's max_workers + 1 = 2 (concurrent.futures' EXTRA_QUEUED_CALLS), not
+    the seven (without the cancellation all seven run: checked by removing it). A marker
+    task sent afterwards runs after whatever was left, so the count is final when it
+    returns."""
+    with ProcessExecutor(1) as ex:
+        it = ex.map_as_completed(_mark, tmp_path, list(range(7)))
+        next(it)
+        it.close()
+        ex.map_chunks(_square, None, [[0]])          # FIFO: after every item still queued
+        ran = sorted(p.name for p in tmp_path.glob("*.ran"))
+    assert 1 <= len(ran) <= 4, ran
